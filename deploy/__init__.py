@@ -1,0 +1,1 @@
+"""ONNX exporter and the onboard LoLA runtime (arrive with the deployment issue)."""

@@ -1,0 +1,70 @@
+"""Domain randomization, a switch separate from sensor noise: drawn once per episode at reset.
+
+Every draw starts from the nominal model, so episodes never accumulate changes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from nao_kick_env.robot import mjcf
+from nao_kick_env.sim.simulator import NaoSim
+
+
+@dataclass(frozen=True)
+class DomainRandomization:
+    """Uniform ranges (low, high) of the randomized quantities."""
+
+    link_mass_scale: tuple[float, float] = (0.9, 1.1)  # per robot link
+    com_offset_m: float = 0.005  # per link and axis, ± [m]
+    friction_scale: tuple[float, float] = (0.7, 1.3)  # sliding friction of floor, feet and ball
+    kp_scale: tuple[float, float] = (0.8, 1.2)  # per servo, position gain
+    kd_scale: tuple[float, float] = (0.8, 1.2)  # per servo, damping gain
+    extra_command_delay: tuple[int, int] = (0, 1)  # [control cycles], inclusive
+    ball_mass_kg: tuple[float, float] = (0.040, 0.048)
+
+
+class Randomizer:
+    """Applies a ``DomainRandomization`` to one simulator, restoring the nominal model first."""
+
+    def __init__(self, sim: NaoSim, ranges: DomainRandomization) -> None:
+        self.sim, self.ranges = sim, ranges
+        m = sim.model
+        root = m.body(mjcf.ROBOT_ROOT).id
+        self._robot_bodies = np.array([b for b in range(m.nbody) if m.body_rootid[b] == root])
+        self._ball_body = m.body(mjcf.BALL_BODY).id if sim.has_ball else None
+        self._mass = m.body_mass.copy()
+        self._inertia = m.body_inertia.copy()
+        self._ipos = m.body_ipos.copy()
+        self._friction = m.geom_friction.copy()
+
+    def apply(self, rng: np.random.Generator) -> int:
+        """Draw and apply a randomization; returns the extra command delay [cycles]."""
+        r, m = self.ranges, self.sim.model
+        self.restore()
+        bodies = self._robot_bodies
+        scale = rng.uniform(*r.link_mass_scale, bodies.size)
+        m.body_mass[bodies] = self._mass[bodies] * scale
+        m.body_inertia[bodies] = self._inertia[bodies] * scale[:, None]
+        m.body_ipos[bodies] = self._ipos[bodies] + rng.uniform(-r.com_offset_m, r.com_offset_m, (bodies.size, 3))
+        m.geom_friction[:, 0] = self._friction[:, 0] * rng.uniform(*r.friction_scale)
+        nu = m.nu
+        self.sim.servos.set_gain_scale(rng.uniform(*r.kp_scale, nu), rng.uniform(*r.kd_scale, nu))
+        if self._ball_body is not None:
+            ball_scale = rng.uniform(*r.ball_mass_kg) / self._mass[self._ball_body]
+            m.body_mass[self._ball_body] = self._mass[self._ball_body] * ball_scale
+            m.body_inertia[self._ball_body] = self._inertia[self._ball_body] * ball_scale
+        mujoco.mj_setConst(m, self.sim.data)
+        return int(rng.integers(r.extra_command_delay[0], r.extra_command_delay[1] + 1))
+
+    def restore(self) -> None:
+        """Back to the nominal model."""
+        m = self.sim.model
+        m.body_mass[:] = self._mass
+        m.body_inertia[:] = self._inertia
+        m.body_ipos[:] = self._ipos
+        m.geom_friction[:] = self._friction
+        self.sim.servos.set_gain_scale(1.0, 1.0)

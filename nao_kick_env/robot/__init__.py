@@ -1,0 +1,1 @@
+"""The NAO robot description: parameter table, LoLA conventions and the model generators."""

@@ -1,0 +1,126 @@
+"""The NAO's sensor readings as LoLA reports them, from the simulator's ideal sensors.
+
+Keys and orders follow LoLA (``shared/reference/LOLA.md``): ``Position`` (25, LoLA joint order, [rad]),
+``Gyroscope`` (3, [rad/s]), ``Accelerometer`` (3, [m/s²], LoLA sign: −g on z when upright), ``Angles``
+(2, torso roll/pitch estimate [rad]), ``FSR`` (8, [kg]). There is no joint velocity sensor.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from nao_kick_env.robot.lola import NUM_LOLA_JOINTS
+from nao_kick_env.sensors.noise import NoiseLevel
+from nao_kick_env.sim.simulator import NaoSim
+
+ENCODER_BITS = 12
+ENCODER_RESOLUTION = 2.0 * np.pi / 2**ENCODER_BITS  # [rad] one count
+GRAVITY = 9.81  # [m/s²] FSRs report kilograms
+# LoLA's accelerometer has the opposite sign of a proper-acceleration sensor (B-Human negates it on read).
+# This is the one place the sign is flipped.
+LOLA_ACCELEROMETER_SIGN = -1.0
+_NOISE_BLOCK = 256  # control cycles of white noise drawn at once
+
+
+@dataclass
+class SensorReading:
+    """One LoLA sensor packet's worth of data (copies, safe to keep)."""
+
+    position: np.ndarray  # (25,) [rad]
+    gyroscope: np.ndarray  # (3,) [rad/s]
+    accelerometer: np.ndarray  # (3,) [m/s²], LoLA sign
+    angles: np.ndarray  # (2,) [rad] torso roll (AngleX), pitch (AngleY)
+    fsr: np.ndarray  # (8,) [kg]
+
+
+def quantize_encoder(angle: np.ndarray) -> np.ndarray:
+    """Round angles [rad] to whole 12-bit encoder counts."""
+    return np.round(angle / ENCODER_RESOLUTION) * ENCODER_RESOLUTION
+
+
+def roll_pitch(quat_wxyz: np.ndarray) -> tuple[float, float]:
+    """Roll (about x) and pitch (about y) [rad] of a world-from-body quaternion, ZYX convention."""
+    w, x, y, z = quat_wxyz.tolist()
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(min(1.0, max(-1.0, 2.0 * (w * y - z * x))))
+    return roll, pitch
+
+
+class SensorModel:
+    """Noise, bias, quantization and delay between the simulator and what the robot reads.
+
+    Args:
+        noise: the noise level (biases are redrawn at every ``reset``).
+        delay: sensor delay [control cycles]: ``read`` returns what was measured that many cycles ago.
+    """
+
+    def __init__(self, noise: NoiseLevel, delay: int) -> None:
+        self.noise = noise
+        self.delay = delay
+        self._history: deque[SensorReading] = deque(maxlen=delay + 1)
+        self._rng = np.random.default_rng(0)
+        self._draw_biases()
+
+    def _draw_biases(self) -> None:
+        """Per-episode gain, bias and white-noise vectors over the raw sensor block (see ``NaoSim.raw_sensors``)."""
+        n, rng, j = self.noise, self._rng, NUM_LOLA_JOINTS
+
+        def draw(std: float, size: int) -> np.ndarray:
+            return rng.normal(0.0, std, size) if std else np.zeros(size)
+
+        # Raw block: joints (25), gyro (3), accelerometer (3), orientation quaternion (4), FSR forces (8).
+        self._gain = np.concatenate([np.ones(j + 3), np.full(3, LOLA_ACCELEROMETER_SIGN), np.ones(4),
+                                     (1.0 + draw(n.fsr_scale_std, 8)) / GRAVITY])
+        self._bias = np.concatenate([draw(n.encoder_offset_std, j), draw(n.gyro_bias_std, 3),
+                                     LOLA_ACCELEROMETER_SIGN * draw(n.accelerometer_bias_std, 3), np.zeros(12)])
+        self._white_std = np.concatenate([np.full(j, n.encoder_std), np.full(3, n.gyro_std),
+                                          np.full(3, n.accelerometer_std), np.zeros(4), np.full(8, n.fsr_std),
+                                          np.full(2, n.angle_std)])
+        self._noisy = bool(self._white_std.any())
+        self._angle_bias = draw(n.angle_bias_std, 2).tolist()
+        self._noise_block = np.zeros((0, self._white_std.size))
+        self._noise_row = 0
+
+    def _white_noise(self) -> np.ndarray:
+        """The next white-noise vector; drawn in blocks of ``_NOISE_BLOCK`` cycles (one RNG call each)."""
+        if self._noise_row >= len(self._noise_block):
+            self._noise_block = self._rng.standard_normal((_NOISE_BLOCK, self._white_std.size)) * self._white_std
+            self._noise_row = 0
+        row = self._noise_block[self._noise_row]
+        self._noise_row += 1
+        return row
+
+    def reset(self, rng: np.random.Generator, sim: NaoSim) -> SensorReading:
+        """New biases from ``rng``, history filled with the current measurement; returns it."""
+        self._rng = rng
+        self._draw_biases()
+        self._history.clear()
+        reading = self._measure(sim)
+        for _ in range(self.delay + 1):
+            self._history.append(reading)
+        return reading
+
+    def read(self, sim: NaoSim) -> SensorReading:
+        """Measure now, return the reading from ``delay`` cycles ago."""
+        self._history.append(self._measure(sim))
+        return self._history[0]
+
+    def _measure(self, sim: NaoSim) -> SensorReading:
+        j = NUM_LOLA_JOINTS
+        v = sim.raw_sensors() * self._gain + self._bias
+        roll, pitch = roll_pitch(v[j + 6:j + 10])
+        bias = self._angle_bias
+        if self._noisy:
+            noise = self._white_noise()
+            v += noise[:-2]
+            roll, pitch = roll + bias[0] + noise[-2], pitch + bias[1] + noise[-1]
+        else:
+            roll, pitch = roll + bias[0], pitch + bias[1]
+        position = np.rint(v[:j] * (1.0 / ENCODER_RESOLUTION)) * ENCODER_RESOLUTION
+        fsr = v[j + 10:]
+        np.maximum(fsr, 0.0, out=fsr)
+        return SensorReading(position, v[j:j + 3], v[j + 3:j + 6], np.array((roll, pitch)), fsr)

@@ -1,0 +1,186 @@
+"""The stepping loop: one control cycle of NAO servos over MuJoCo physics, with command latency.
+
+``NaoSim`` owns the ``MjModel``/``MjData`` pair and knows the model's names. It does not add sensor noise
+(``nao_kick_env.sensors``) or compute rewards (the env): it is the robot's body.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from nao_kick_env.robot import mjcf
+from nao_kick_env.robot import nao_v5 as nao
+from nao_kick_env.robot.assets import load_mj_model
+from nao_kick_env.robot.lola import LOLA_FSRS, LOLA_JOINTS, NUM_LOLA_JOINTS
+from nao_kick_env.sim.servo import ServoBank
+from nao_kick_env.sim.timing import Timing
+
+RAW_SENSOR_SIZE = NUM_LOLA_JOINTS + 3 + 3 + 4 + 8
+# Warnings that mean the physics state can no longer be trusted.
+_FATAL_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                   mujoco.mjtWarning.mjWARN_BADQVEL)
+
+
+@dataclass
+class CycleResult:
+    """What happened during one control cycle."""
+
+    ball_touched: bool  # a robot–ball contact existed at some physics step of the cycle
+    physics_error: str | None  # set when MuJoCo warned or the state became non-finite
+
+
+class NaoSim:
+    """The NAO in a MuJoCo scene, stepped one control cycle at a time.
+
+    Args:
+        timing: physics/control periods and command latency.
+        scene: ``scene_kick`` (field + ball) or ``scene`` (plain floor).
+    """
+
+    def __init__(self, timing: Timing, scene: str = "scene_kick") -> None:
+        self.timing = timing
+        self.model = load_mj_model(scene)
+        self.model.opt.timestep = timing.physics_dt
+        self.data = mujoco.MjData(self.model)
+        self.servos = ServoBank(self.model)
+        m = self.model
+        self.home_key = m.key("home").id
+        sensor = {m.sensor(i).name: (m.sensor_adr[i], m.sensor_dim[i]) for i in range(m.nsensor)}
+        self._adr_joint = sensor[f"pos_{LOLA_JOINTS[0]}"][0]
+        expected = [f"pos_{n}" for n in LOLA_JOINTS] + ["gyro", "accelerometer", "orientation", *LOLA_FSRS]
+        if [m.sensor(i).name for i in range(len(expected))] != expected:
+            raise ValueError("model sensors are not in the layout raw_sensors() assumes")
+        self._adr_ball_contact = sensor[mjcf.SENSOR_BALL_CONTACT][0] if mjcf.SENSOR_BALL_CONTACT in sensor else None
+        self.torso_body = m.body(mjcf.ROBOT_ROOT).id
+        self.has_ball = self._adr_ball_contact is not None
+        if self.has_ball:
+            ball_joint = m.joint("ball")
+            self._ball_qpos = slice(ball_joint.qposadr[0], ball_joint.qposadr[0] + 7)
+            self._ball_qvel = slice(ball_joint.dofadr[0], ball_joint.dofadr[0] + 6)
+        self.lola_qpos_adr = np.array([m.joint(n).qposadr[0] for n in LOLA_JOINTS])
+        self.sole_sites = (m.site("l_sole").id, m.site("r_sole").id)
+        self._pending: deque[tuple[np.ndarray, np.ndarray]] = deque()
+        self._stiffness: np.ndarray | None = None
+        self._warning_count = 0
+        self._expected_time = 0.0
+
+    # ----------------------------------------------------------------- state
+    def reset(self, extra_command_delay: int = 0) -> None:
+        """Home keyframe, zero velocity, full stiffness, command queue filled with the home posture.
+
+        ``extra_command_delay`` [cycles] adds to the timing's command delay for this episode.
+        """
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.home_key)
+        mujoco.mj_forward(self.model, self.data)
+        home = self.data.ctrl.copy()
+        ones = np.ones(NUM_LOLA_JOINTS)
+        self._pending = deque([(home, ones)] * (self.timing.command_delay + extra_command_delay))
+        self.servos.set_stiffness(ones)
+        self._stiffness = ones
+        self._warning_count = self._fatal_warnings()
+        self._expected_time = self.data.time
+
+    def place_robot(self, x: float, y: float, yaw: float) -> None:
+        """Put the torso at ground position (x, y) [m] with heading ``yaw`` [rad], keeping its height."""
+        qpos = self.data.qpos
+        qpos[0], qpos[1] = x, y
+        qpos[3:7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+        mujoco.mj_forward(self.model, self.data)
+
+    def place_ball(self, p_world: np.ndarray, v_world: np.ndarray | None = None) -> None:
+        """Ball centre at ``p_world`` (x, y) [m] on the ground, optional linear velocity [m/s]."""
+        qpos = self.data.qpos[self._ball_qpos]
+        qpos[:] = (p_world[0], p_world[1], nao.BALL_RADIUS, 1.0, 0.0, 0.0, 0.0)
+        qvel = self.data.qvel[self._ball_qvel]
+        qvel[:] = 0.0
+        if v_world is not None:
+            qvel[:2] = v_world[:2]
+            # rolling without slipping: ω = ẑ × v / r
+            qvel[3:5] = (-v_world[1] / nao.BALL_RADIUS, v_world[0] / nao.BALL_RADIUS)
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def ball_position(self) -> np.ndarray:
+        """Ball centre in the world [m] (3,)."""
+        return self.data.qpos[self._ball_qpos][:3].copy()
+
+    def ball_velocity(self) -> np.ndarray:
+        """Ball linear velocity in the world [m/s] (3,)."""
+        return self.data.qvel[self._ball_qvel][:3].copy()
+
+    def ball_xy_and_velocity(self) -> tuple[np.ndarray, np.ndarray]:
+        """Ball ground position [m] and linear velocity [m/s], world x-y (copies)."""
+        return self.data.qpos[self._ball_qpos.start:self._ball_qpos.start + 2].copy(), \
+            self.data.qvel[self._ball_qvel.start:self._ball_qvel.start + 2].copy()
+
+    def torso_position(self) -> np.ndarray:
+        return self.data.qpos[:3].copy()
+
+    def torso_rotation(self) -> np.ndarray:
+        """Torso orientation, world from torso (3, 3)."""
+        return self.data.xmat[self.torso_body].reshape(3, 3).copy()
+
+    def sole_positions(self) -> np.ndarray:
+        """Left and right sole frames in the world [m] (2, 3)."""
+        return self.data.site_xpos[list(self.sole_sites)].copy()
+
+    def joint_positions(self) -> np.ndarray:
+        """True joint angles in LoLA order [rad] (25,)."""
+        return self.data.qpos[self.lola_qpos_adr].copy()
+
+    # --------------------------------------------------------------- sensors
+    def raw_sensors(self) -> np.ndarray:
+        """The ideal robot sensors as one copied block (43,): joint angles in LoLA order [rad] (25), gyro
+        [rad/s] (3), accelerometer (proper acceleration, +g upright) [m/s²] (3), IMU orientation quaternion
+        w, x, y, z (4), FSR quadrant normal forces in LoLA order [N] (8)."""
+        return self.data.sensordata[self._adr_joint:self._adr_joint + RAW_SENSOR_SIZE].copy()
+
+    # ----------------------------------------------------------------- step
+    def step(self, q_target: np.ndarray, stiffness: np.ndarray, watch_ball: bool = True) -> CycleResult:
+        """Send one command (LoLA order, [rad] and [0, 1]) and advance one control cycle.
+
+        With ``watch_ball`` the robot–ball contact sensor is read after every physics step (a kick's
+        contact lasts a few ms); without it only after the last one, which is cheaper.
+        """
+        self._pending.append((q_target, stiffness))
+        target, stiff = self._pending.popleft()
+        data = self.data
+        data.ctrl[:] = target
+        if stiff is not self._stiffness:
+            self.servos.set_stiffness(stiff)
+            self._stiffness = stiff
+        touched = False
+        model, adr = self.model, self._adr_ball_contact
+        if adr is None or not watch_ball:
+            mujoco.mj_step(model, data, self.timing.substeps)
+            touched = adr is not None and data.sensordata[adr] > 0.0
+        else:
+            sensordata = data.sensordata
+            for _ in range(self.timing.substeps):
+                mujoco.mj_step(model, data)
+                touched = touched or sensordata[adr] > 0.0
+        self._expected_time += self.timing.control_dt
+        # MuJoCo resets the state (time = 0) when it finds NaN or overflow in qpos/qvel/qacc.
+        error = self._physics_error() if data.time < self._expected_time - 0.5 * model.opt.timestep else None
+        return CycleResult(touched, error)
+
+    def _fatal_warnings(self) -> int:
+        warning = self.data.warning
+        return warning[_FATAL_WARNINGS[0]].number + warning[_FATAL_WARNINGS[1]].number + \
+            warning[_FATAL_WARNINGS[2]].number
+
+    def _physics_error(self) -> str:
+        """Describe the failure after MuJoCo reset the state (time went backwards)."""
+        self._warning_count = count = self._fatal_warnings()
+        names = [w.name for w in _FATAL_WARNINGS if self.data.warning[w].number] if count else ["unknown"]
+        failed_before = self._expected_time
+        self._expected_time = self.data.time
+        return (f"MuJoCo warning {', '.join(names)} before t={failed_before:.3f} s "
+                "(physics state was reset by MuJoCo)")

@@ -1,0 +1,1 @@
+"""SB3 training of the residual policy (arrives with the residual issue)."""
