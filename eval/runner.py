@@ -1,0 +1,148 @@
+"""Run a controller on ``NaoKick-v0`` over seeded episodes, in parallel processes when asked.
+
+Episode ``i`` uses seed ``seed + i``, so a run is reproducible and any episode can be replayed alone.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from tqdm import tqdm
+
+from controllers import make_controller
+from eval.metrics import aggregate
+from nao_kick_env.kick_env import NaoKickEnv
+
+EPISODE_KEYS = ("seed", "foot", "ball_x_m", "ball_y_m", "target_direction_deg", "target_distance_m", "is_success",
+                "direction_error_deg", "ball_speed_mps", "ball_travel_m", "rest_distance_to_target_m", "fell",
+                "time_to_contact_s", "ball_contacts", "steps", "return", "physics_error")
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """What to evaluate and under which conditions."""
+
+    controller: str = "stand"
+    episodes: int = 10
+    seed: int = 0
+    noise: str = "nominal"
+    ball_obs: str = "oracle"
+    timing: str = "v5"
+    randomize: bool = False
+    workers: int = 1
+
+    def __post_init__(self) -> None:
+        if self.episodes < 1:
+            raise ValueError(f"episodes must be ≥ 1, got {self.episodes}")
+        if self.workers < 1:
+            raise ValueError(f"workers must be ≥ 1, got {self.workers}")
+
+    def make_env(self) -> NaoKickEnv:
+        return NaoKickEnv(timing=self.timing, noise=self.noise, ball_obs=self.ball_obs, randomize=self.randomize)
+
+
+@dataclass
+class EvalResult:
+    config: EvalConfig
+    episodes: list[dict]
+    aggregate: dict
+    wall_time_s: float
+    complete: bool = True
+    machine: dict = field(default_factory=lambda: {"python": platform.python_version(), "cpus": os.cpu_count()})
+
+    def to_json(self) -> dict:
+        return {"config": asdict(self.config), "aggregate": self.aggregate, "episodes": self.episodes,
+                "wall_time_s": self.wall_time_s, "complete": self.complete, "machine": self.machine}
+
+    def write_json(self, path: Path) -> None:
+        """Write atomically (a partial file never replaces a good one)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(json.dumps(self.to_json(), indent=2))
+        tmp.replace(path)
+
+
+def run_episode(config: EvalConfig, seed: int, env: NaoKickEnv | None = None) -> dict:
+    """One seeded episode; returns its row (``EPISODE_KEYS``)."""
+    own_env = env is None
+    env = env or config.make_env()
+    try:
+        controller = make_controller(config.controller, env)
+        obs, info = env.reset(seed=seed)
+        controller.reset(obs, info)
+        task = env.task
+        total, steps, last = 0.0, 0, info
+        while True:
+            obs, reward, terminated, truncated, last = env.step(controller.act(obs))
+            total += reward
+            steps += 1
+            if terminated or truncated:
+                break
+        row = {"seed": seed, "foot": task.foot, "ball_x_m": float(task.ball_xy[0]), "ball_y_m": float(task.ball_xy[1]),
+               "target_direction_deg": math.degrees(task.direction),
+               "target_distance_m": task.distance, "steps": steps, "return": total,
+               "physics_error": last.get("physics_error")}
+        if row["physics_error"] is None:
+            row.update({k: last[k] for k in EPISODE_KEYS if k in last})
+        else:
+            row.update({"is_success": False, "direction_error_deg": None, "ball_speed_mps": None, "ball_travel_m": None,
+                        "rest_distance_to_target_m": None, "fell": False, "time_to_contact_s": None,
+                        "ball_contacts": 0})
+        return {k: row[k] for k in EPISODE_KEYS}
+    finally:
+        if own_env:
+            env.close()
+
+
+_WORKER: tuple[EvalConfig, NaoKickEnv] | None = None
+
+
+def _init_worker(config: EvalConfig) -> None:
+    global _WORKER
+    _WORKER = (config, config.make_env())
+
+
+def _run_in_worker(seed: int) -> dict:
+    assert _WORKER is not None
+    config, env = _WORKER
+    return run_episode(config, seed, env)
+
+
+def evaluate(config: EvalConfig, progress: bool = True) -> EvalResult:
+    """Run ``config.episodes`` episodes; Ctrl-C keeps the finished ones (``complete`` is then False)."""
+    start = time.perf_counter()
+    seeds = [config.seed + i for i in range(config.episodes)]
+    rows: list[dict] = []
+    complete = True
+    bar = tqdm(total=len(seeds), desc=f"eval {config.controller}", unit="ep", disable=not progress)
+    try:
+        if config.workers == 1:
+            env = config.make_env()
+            try:
+                for s in seeds:
+                    rows.append(run_episode(config, s, env))
+                    bar.update(1)
+            finally:
+                env.close()
+        else:
+            with ProcessPoolExecutor(max_workers=config.workers, initializer=_init_worker,
+                                     initargs=(config,)) as pool:
+                for row in pool.map(_run_in_worker, seeds):
+                    rows.append(row)
+                    bar.update(1)
+    except KeyboardInterrupt:
+        complete = False
+    finally:
+        bar.close()
+    if not rows:
+        raise RuntimeError("evaluation interrupted before any episode finished")
+    rows.sort(key=lambda r: r["seed"])
+    return EvalResult(config, rows, aggregate(rows), time.perf_counter() - start, complete)

@@ -1,0 +1,119 @@
+"""``nao-kick``: one command line for the project's jobs.
+
+    nao-kick eval --controller stand --episodes 10 --json out.json
+    nao-kick bench env --json bench.json
+    nao-kick bench timestep
+    nao-kick model            # regenerate models/nao from the parameter table
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _write_json(payload: dict, path: Path | None) -> None:
+    if path is None:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(payload, indent=2))
+    tmp.replace(path)
+    print(f"wrote {path}")
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from eval.runner import EvalConfig, evaluate
+
+    config = EvalConfig(controller=args.controller, episodes=args.episodes, seed=args.seed, noise=args.noise,
+                        ball_obs=args.ball_obs, timing=args.timing, randomize=args.randomize, workers=args.workers)
+    from controllers.registry import make_controller
+
+    env = config.make_env()  # fail fast on a bad argument, before any worker starts
+    make_controller(config.controller, env)
+    env.close()
+    result = evaluate(config, progress=not args.quiet)
+    agg = result.aggregate
+    print(f"controller={config.controller} episodes={agg['episodes']} noise={config.noise} timing={config.timing} "
+          f"ball_obs={config.ball_obs} seed={config.seed}{'' if result.complete else ' (interrupted)'}")
+    for key, value in agg.items():
+        print(f"  {key:28s} {value if value is None or isinstance(value, int) else f'{value:.4g}'}")
+    if args.json:
+        result.write_json(args.json)
+        print(f"wrote {args.json}")
+    return 0 if result.complete else 130
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    if args.name == "env":
+        from bench.env_throughput import run
+
+        out = run(steps=args.steps, repeats=args.repeats, timing=args.timing)
+        print(f"env_steps_per_s           {out['env_steps_per_s']:.0f}")
+        print(f"physics_only_steps_per_s  {out['physics_only_steps_per_s']:.0f}")
+        print(f"ratio                     {out['ratio']:.3f}  (timing {out['timing']}, "
+              f"physics {1 / out['physics_dt_s']:.0f} Hz, control {1 / out['control_dt_s']:.1f} Hz)")
+    else:
+        from bench.timestep_accuracy import run
+
+        out = run()
+        print(f"reference {out['reference_hz']:.0f} Hz, {out['duration_s']} s scripted run; "
+              f"encoder resolution {out['encoder_resolution_rad']:.2e} rad")
+        for rate, row in out["results"].items():
+            print(f"  {rate:>7s}: " + "  ".join(f"{k} {v:.2e}" for k, v in row.items()))
+    _write_json(out, args.json)
+    return 0
+
+
+def _cmd_model(args: argparse.Namespace) -> int:
+    from nao_kick_env.robot.assets import write_model_folder
+
+    for path in write_model_folder(args.out):
+        print(path)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="nao-kick", description="NAO kick benchmark and controllers")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    ev = sub.add_parser("eval", help="evaluate a controller over seeded kick episodes")
+    ev.add_argument("--controller", default="stand", help="registered controller name (default: stand)")
+    ev.add_argument("--episodes", type=int, default=10)
+    ev.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED+i")
+    ev.add_argument("--noise", default="nominal", help="none | nominal | harsh")
+    ev.add_argument("--ball-obs", default="oracle", help="ball observation mode (oracle)")
+    ev.add_argument("--timing", default="v5", help="v5 (100 Hz) | v6 (83.3 Hz, 36 ms)")
+    ev.add_argument("--randomize", action="store_true", help="domain randomization on")
+    ev.add_argument("--workers", type=int, default=1, help="parallel processes")
+    ev.add_argument("--json", type=Path, default=None, help="write per-episode rows and the aggregate here")
+    ev.add_argument("--quiet", action="store_true", help="no progress bar")
+    ev.set_defaults(func=_cmd_eval)
+
+    be = sub.add_parser("bench", help="run a benchmark (prints figures, optional JSON)")
+    be.add_argument("name", choices=("env", "timestep"))
+    be.add_argument("--steps", type=int, default=2000, help="env: control steps per round")
+    be.add_argument("--repeats", type=int, default=3, help="env: rounds (best is reported)")
+    be.add_argument("--timing", default="v5", help="env: timing preset")
+    be.add_argument("--json", type=Path, default=None)
+    be.set_defaults(func=_cmd_bench)
+
+    mo = sub.add_parser("model", help="regenerate the NAO model folder from the parameter table")
+    mo.add_argument("--out", type=Path, default=None, help="output folder (default: the shipped models/nao)")
+    mo.set_defaults(func=_cmd_model)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as exc:  # bad arguments: one clear line, no traceback
+        print(f"nao-kick: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
