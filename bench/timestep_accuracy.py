@@ -1,9 +1,9 @@
 """``nao-kick bench timestep``: is 500 Hz physics as accurate as 1 kHz?
 
 The same scripted 2 s run (standing; 1–2 Hz sinusoids of ±0.3 rad on head and arm joints, a 1 Hz squat of
-±0.1 rad hip / ±0.2 rad knee / ±0.1 rad ankle; the ball rolled away at 2 m/s) is simulated at 500 Hz, 1 kHz and a 4 kHz reference. Reported: RMS joint-angle
-error [rad] against the reference (compare the 12-bit encoder count, 1.53e-3 rad), the torso position
-error [m] and the ball position error [m] at the end.
+±0.1 rad hip / ±0.2 rad knee / ±0.1 rad ankle; the ball rolled away at 2 m/s) is simulated at 500 Hz,
+1 kHz and a 4 kHz reference. Reported: RMS and max joint-angle error [rad] against the reference (compare
+the 12-bit encoder count, 1.53e-3 rad), the torso position error [m] and the ball position error [m].
 """
 
 from __future__ import annotations

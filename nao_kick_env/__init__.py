@@ -7,7 +7,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering by default; must precede `import mujoco`
 
-from gymnasium.envs.registration import register  # noqa: E402
+from gymnasium.envs.registration import register
 
 __version__ = "0.1.0"
 

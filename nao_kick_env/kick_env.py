@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import mujoco
@@ -29,6 +30,7 @@ DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {
     "alive": 0.05, "approach": 2.0, "progress": 10.0, "action_rate": 0.05, "fall": 5.0, "success": 10.0,
     "extra_touch": 2.0,
 }
+_HAS_DISPLAY = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 # The toe: the front edge of the sole, this far ahead of the sole frame along its x axis [m].
 _TOE_DISTANCE = 0.11
 # Closer than this [m], a toe could touch the ball within one control cycle (feet move < 5 m/s; the
@@ -101,7 +103,8 @@ class NaoKickEnv(gym.Env, EzPickle):
     step; the rest point is extrapolated with the rolling model.
 
     ## Arguments
-    - ``timing``: ``"v5"`` (100 Hz, 1+1 cycles latency) or ``"v6"`` (83.3 Hz, 2+1 cycles ≈ 36 ms) or a ``Timing``.
+    - ``timing``: ``"v5"`` (100 Hz, a command shows in the measurements after 2 cycles = 20 ms) or ``"v6"``
+      (83.3 Hz, 3 cycles ≈ 36 ms) or a ``Timing``.
     - ``noise``: ``"none"``, ``"nominal"``, ``"harsh"`` (``nao_kick_env.sensors.noise``) or a ``NoiseLevel``.
     - ``randomize``: ``False``, ``True`` (default ranges) or a ``DomainRandomization``.
     - ``ball_obs``: ``"oracle"`` (ground truth); ``"vision"``/``"vision_model"`` come with the vision issue.
@@ -109,13 +112,16 @@ class NaoKickEnv(gym.Env, EzPickle):
     - ``episode_duration_s``: time limit [s]. ``scenario``: a ``KickScenario``.
     - ``reward_weights``: overrides of ``DEFAULT_REWARD_WEIGHTS`` by name.
     - ``fall_height`` [m], ``fall_tilt_deg`` [deg]: fall detection.
-    - ``render_mode``: ``"rgb_array"`` or ``"human"``; ``render_width``/``render_height`` [px].
+    - ``render_mode``: ``"rgb_array"`` or ``"human"`` (a viewer window; only where a display exists);
+      ``render_width``/``render_height`` [px].
 
     ## Version History
     - v0: first version.
     """
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}
+    # "human" opens MuJoCo's viewer window, so it is offered only where a display exists.
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["rgb_array", *(["human"] if _HAS_DISPLAY else [])], "render_fps": 100}
 
     def __init__(
         self,
@@ -152,6 +158,9 @@ class NaoKickEnv(gym.Env, EzPickle):
         if not fall_height > 0 or not 0 < fall_tilt_deg < 180:
             raise ValueError(f"fall_height must be > 0 and fall_tilt_deg in (0, 180), got {fall_height}, "
                              f"{fall_tilt_deg}")
+        if render_mode == "human" and not _HAS_DISPLAY:
+            raise ValueError("render_mode='human' needs a display (DISPLAY or WAYLAND_DISPLAY); "
+                             "use render_mode='rgb_array' on headless machines")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
                              f"got {render_mode!r}")
@@ -176,7 +185,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         self.sensors = SensorModel(self.noise, self.timing.sensor_delay)
         self.randomizer = Randomizer(self.sim, randomize) if randomize else None
         self.dt = self.timing.control_dt
-        self.max_steps = int(round(episode_duration_s / self.dt))
+        self.max_steps = round(episode_duration_s / self.dt)
 
         n_action = NUM_LOLA_JOINTS * (2 if self.control_stiffness else 1)
         self.action_space = spaces.Box(-1.0, 1.0, (n_action,), np.float32)

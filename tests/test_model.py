@@ -69,7 +69,8 @@ def test_robot_interface():
     eq = model.equality("hip_yaw_pitch_coupling")
     assert {model.joint(model.eq_obj1id[eq.id]).name, model.joint(model.eq_obj2id[eq.id]).name} == \
         {"LHipYawPitch", "RHipYawPitch"}
-    touch = [model.sensor(i).name for i in range(model.nsensor) if model.sensor_type[i] == mujoco.mjtSensor.mjSENS_TOUCH]
+    touch_type = mujoco.mjtSensor.mjSENS_TOUCH
+    touch = [model.sensor(i).name for i in range(model.nsensor) if model.sensor_type[i] == touch_type]
     assert tuple(touch) == LOLA_FSRS
     for cam, pitch in (("CameraTop", 0.0209435), ("CameraBottom", 0.692896)):
         c = model.camera(cam)

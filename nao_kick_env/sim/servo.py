@@ -8,7 +8,8 @@ proportional to the position error, as in the NAO's voltage-mode P loop, and the
 
 i.e. the torque–speed envelope τ_max(ω) = τ_stall·(1 − |ω|/ω₀) whenever the motor drives (τ·ω ≥ 0), and the
 current limit s·τ_stall (stiffness s ∈ [0, 1]) always. Braking against the motion is limited by current
-only, as in a real DC motor. Stiffness 0 leaves the joint free (only armature and gearbox damping).
+only, as in a real DC motor; a joint forced beyond ω₀ is braked at the current limit. Stiffness 0 leaves
+the joint free (only armature and gearbox damping).
 """
 
 from __future__ import annotations
@@ -30,8 +31,8 @@ NO_LOAD_SPEED = np.array([nao.MOTOR_CLASSES[nao.joint(n).motor].no_load_speed fo
 def torque_envelope(omega: np.ndarray, stiffness: np.ndarray | float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Lowest and highest joint torque [N·m] the servo can give at joint speed ``omega`` [rad/s], LoLA order."""
     limit = np.asarray(stiffness) * STALL_TORQUE
-    hi = np.minimum(limit, STALL_TORQUE * (1.0 - omega / NO_LOAD_SPEED))
-    lo = np.maximum(-limit, STALL_TORQUE * (-1.0 - omega / NO_LOAD_SPEED))
+    hi = np.clip(STALL_TORQUE * (1.0 - omega / NO_LOAD_SPEED), -limit, limit)
+    lo = np.clip(STALL_TORQUE * (-1.0 - omega / NO_LOAD_SPEED), -limit, limit)
     return lo, hi
 
 

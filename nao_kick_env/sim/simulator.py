@@ -19,6 +19,7 @@ from nao_kick_env.robot.lola import LOLA_FSRS, LOLA_JOINTS, NUM_LOLA_JOINTS
 from nao_kick_env.sim.servo import ServoBank
 from nao_kick_env.sim.timing import Timing
 
+SETTLE_S = 0.1  # [s] the keyframe's feet touch the floor without load: let contacts take the weight
 RAW_SENSOR_SIZE = NUM_LOLA_JOINTS + 3 + 3 + 4 + 8
 # Warnings that mean the physics state can no longer be trusted.
 _FATAL_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -66,23 +67,22 @@ class NaoSim:
         self._pending: deque[tuple[np.ndarray, np.ndarray]] = deque()
         self._stiffness: np.ndarray | None = None
         self._warning_count = 0
-        self._expected_time = 0.0
 
     # ----------------------------------------------------------------- state
     def reset(self, extra_command_delay: int = 0) -> None:
-        """Home keyframe, zero velocity, full stiffness, command queue filled with the home posture.
-
-        ``extra_command_delay`` [cycles] adds to the timing's command delay for this episode.
+        """Home keyframe, settled for ``SETTLE_S`` on its feet, then time 0; full stiffness, command queue
+        filled with the home posture. ``extra_command_delay`` [cycles] adds to the timing's command delay.
         """
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.home_key)
+        ones = np.ones(NUM_LOLA_JOINTS)
+        self.servos.set_stiffness(ones)
+        mujoco.mj_step(self.model, self.data, round(SETTLE_S / self.model.opt.timestep))
+        self.data.time = 0.0
         mujoco.mj_forward(self.model, self.data)
         home = self.data.ctrl.copy()
-        ones = np.ones(NUM_LOLA_JOINTS)
         self._pending = deque([(home, ones)] * (self.timing.command_delay + extra_command_delay))
-        self.servos.set_stiffness(ones)
         self._stiffness = ones
         self._warning_count = self._fatal_warnings()
-        self._expected_time = self.data.time
 
     def place_robot(self, x: float, y: float, yaw: float) -> None:
         """Put the torso at ground position (x, y) [m] with heading ``yaw`` [rad], keeping its height."""
@@ -166,9 +166,8 @@ class NaoSim:
             for _ in range(self.timing.substeps):
                 mujoco.mj_step(model, data)
                 touched = touched or sensordata[adr] > 0.0
-        self._expected_time += self.timing.control_dt
-        # MuJoCo resets the state (time = 0) when it finds NaN or overflow in qpos/qvel/qacc.
-        error = self._physics_error() if data.time < self._expected_time - 0.5 * model.opt.timestep else None
+        # MuJoCo warns and resets the state when it finds NaN or overflow in qpos, qvel or qacc.
+        error = self._physics_error() if self._fatal_warnings() != self._warning_count else None
         return CycleResult(touched, error)
 
     def _fatal_warnings(self) -> int:
@@ -177,10 +176,7 @@ class NaoSim:
             warning[_FATAL_WARNINGS[2]].number
 
     def _physics_error(self) -> str:
-        """Describe the failure after MuJoCo reset the state (time went backwards)."""
-        self._warning_count = count = self._fatal_warnings()
-        names = [w.name for w in _FATAL_WARNINGS if self.data.warning[w].number] if count else ["unknown"]
-        failed_before = self._expected_time
-        self._expected_time = self.data.time
-        return (f"MuJoCo warning {', '.join(names)} before t={failed_before:.3f} s "
-                "(physics state was reset by MuJoCo)")
+        """Describe the failure after MuJoCo warned and reset the state."""
+        self._warning_count = self._fatal_warnings()
+        names = [w.name for w in _FATAL_WARNINGS if self.data.warning[w].number]
+        return f"MuJoCo warning {', '.join(names)} (physics state was reset by MuJoCo)"

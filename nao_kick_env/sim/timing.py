@@ -9,9 +9,10 @@ from dataclasses import dataclass
 class Timing:
     """Physics and control periods [s] and latencies [control cycles].
 
-    A command sent in cycle k reaches the servos at the start of cycle k + ``command_delay``; the sensor
-    values reported in cycle k were measured at the end of cycle k − ``sensor_delay``. A command is thus
-    first visible in the measurements ``command_delay + sensor_delay`` cycles after it was sent.
+    A command sent at the end of cycle k drives the servos during cycle k + 1 + ``command_delay``; the
+    sensor values reported at the end of cycle k were measured at the end of cycle k − ``sensor_delay``.
+    A command is thus first visible in the measurements ``command_delay + sensor_delay + 1`` cycles after it
+    was sent (``round_trip_cycles``).
     """
 
     name: str
@@ -40,9 +41,14 @@ class Timing:
         return 1.0 / self.control_dt
 
     @property
+    def round_trip_cycles(self) -> int:
+        """Control cycles from sending a command to the first measurement that shows it."""
+        return self.command_delay + self.sensor_delay + 1
+
+    @property
     def round_trip_s(self) -> float:
         """Time from sending a command to seeing it in the measurements [s]."""
-        return (self.command_delay + self.sensor_delay) * self.control_dt
+        return self.round_trip_cycles * self.control_dt
 
 
 # Physics runs at 500 Hz: `bench/timestep_accuracy.py` and tests/test_timestep.py show it tracks 1 kHz
@@ -50,8 +56,10 @@ class Timing:
 PHYSICS_DT = 0.002
 
 TIMING_PRESETS: dict[str, Timing] = {
-    "v5": Timing("v5", PHYSICS_DT, 0.010, command_delay=1, sensor_delay=1),
-    "v6": Timing("v6", PHYSICS_DT, 0.012, command_delay=2, sensor_delay=1),
+    # NAO V5 DCM: the command is taken at the next 10 ms cycle; measurements are current (20 ms round trip).
+    "v5": Timing("v5", PHYSICS_DT, 0.010, command_delay=1, sensor_delay=0),
+    # NAO V6 LoLA: 12 ms cycles, a command shows in the measurements 3 cycles later (≈ 36 ms, B-Human).
+    "v6": Timing("v6", PHYSICS_DT, 0.012, command_delay=1, sensor_delay=1),
 }
 
 

@@ -1,0 +1,37 @@
+# The two set-up commands (README): `make demo` runs the main job, `make test` runs the tests.
+# Both create the virtual environment on first use: torch==2.13.0 (CPU build) first, then the project.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+export MUJOCO_GL ?= egl
+
+.PHONY: demo test test-slow lint bench model
+
+$(STAMP): pyproject.toml
+	@ldconfig -p | grep -q 'libEGL_mesa.so.0' || { command -v apt-get >/dev/null && \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri) \
+		|| echo "warning: no EGL (Mesa) found; rendering tests will fail"; }
+	python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q -e '.[dev]'
+	touch $@
+
+demo: $(STAMP)
+	$(VENV)/bin/nao-kick eval --controller stand --episodes 10 --workers 2 --json out/eval.json
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -q -m slow
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+bench: $(STAMP)
+	$(VENV)/bin/nao-kick bench env --json out/bench_env.json
+	$(VENV)/bin/nao-kick bench timestep --json out/bench_timestep.json
+
+model: $(STAMP)
+	$(VENV)/bin/nao-kick model

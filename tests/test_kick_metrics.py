@@ -1,0 +1,79 @@
+"""Kick metrics and their aggregation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eval.metrics import aggregate
+from nao_kick_env.ball import rest_position, speed_for_distance
+from nao_kick_env.kick_metrics import KickTracker
+from nao_kick_env.scenario import KickScenario, KickTask
+
+
+def _tracker(direction_deg=0.0, distance=2.0):
+    task = KickTask("left", np.array((0.27, 0.055)), np.deg2rad(direction_deg), distance)
+    return KickTracker(task, np.eye(2), np.zeros(2))
+
+
+def test_a_perfect_kick_succeeds():
+    tr = _tracker(20.0, 3.0)
+    v = speed_for_distance(3.0) * np.array((np.cos(np.deg2rad(20)), np.sin(np.deg2rad(20))))
+    tr.update(0.5, True, v)
+    m = tr.metrics(rest_position(np.zeros(2), v), fell=False)
+    assert m["is_success"] and m["direction_error_deg"] == pytest.approx(0, abs=1e-6)
+    assert m["rest_distance_to_target_m"] == pytest.approx(0, abs=1e-9)
+    assert m["time_to_contact_s"] == 0.5 and m["ball_contacts"] == 1
+    assert m["ball_speed_mps"] == pytest.approx(1.342, 1e-3)
+
+
+@pytest.mark.parametrize(("angle", "length", "fell", "success"), [
+    (9.0, 2.0, False, True), (11.0, 2.0, False, False), (0.0, 2.6, False, False), (0.0, 2.4, False, True),
+    (0.0, 2.0, True, False),
+])
+def test_success_thresholds(angle, length, fell, success):
+    tr = _tracker(0.0, 2.0)
+    tr.update(0.1, True, np.zeros(2))
+    rest = length * np.array((np.cos(np.deg2rad(angle)), np.sin(np.deg2rad(angle))))
+    assert tr.metrics(rest, fell)["is_success"] is success
+
+
+def test_touches_are_debounced_and_a_second_touch_voids():
+    tr = _tracker()
+    for t in (0.50, 0.502, 0.51, 0.55):  # chatter within one strike
+        tr.update(t, True, np.ones(2))
+    assert tr.contacts == 1
+    tr.update(0.9, True, np.ones(2))
+    assert tr.contacts == 2
+    assert not tr.metrics(2.0 * np.array((1.0, 0.0)), False)["is_success"]
+
+
+def test_aggregate():
+    rows = [
+        {"is_success": True, "fell": False, "direction_error_deg": 2.0, "ball_speed_mps": 1.5, "time_to_contact_s": 0.4,
+         "ball_contacts": 1, "physics_error": None},
+        {"is_success": False, "fell": True, "direction_error_deg": 180.0, "ball_speed_mps": 0.0,
+         "time_to_contact_s": None, "ball_contacts": 0, "physics_error": None},
+        {"is_success": False, "fell": False, "direction_error_deg": 6.0, "ball_speed_mps": 0.5,
+         "time_to_contact_s": 0.6, "ball_contacts": 2, "physics_error": None},
+    ]
+    agg = aggregate(rows)
+    assert agg["episodes"] == 3
+    assert agg["success_rate"] == pytest.approx(1 / 3) and agg["fall_rate"] == pytest.approx(1 / 3)
+    assert agg["direction_error_deg_median"] == 4.0 and agg["ball_speed_mps_median"] == 1.0
+    assert agg["time_to_contact_s_median"] == 0.5
+    with pytest.raises(ValueError):
+        aggregate([])
+
+
+def test_scenario_draws_the_standard_ranges():
+    sc = KickScenario()
+    rng = np.random.default_rng(0)
+    tasks = [sc.sample(rng) for _ in range(500)]
+    for t in tasks:
+        off = t.ball_xy - sc.nominal_spot(t.foot)
+        assert -0.1 <= off[0] <= 0.04 and -0.04 <= off[1] <= 0.04
+        assert abs(np.degrees(t.direction)) <= 30 and 1 <= t.distance <= 4
+    assert {t.foot for t in tasks} == {"left", "right"}
+    with pytest.raises(ValueError, match="foot"):
+        KickScenario(foot="both")

@@ -1,0 +1,90 @@
+"""Physics sanity of the simulated NAO and ball."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nao_kick_env.ball import ROLLING_DECELERATION, rest_position
+from nao_kick_env.kick_env import NaoKickEnv
+from nao_kick_env.robot import nao_v5 as nao
+from nao_kick_env.sensors.sensors import ENCODER_RESOLUTION, GRAVITY
+from nao_kick_env.sim.simulator import NaoSim
+from nao_kick_env.sim.timing import TIMING_PRESETS
+
+
+def test_standing_ten_seconds_at_nominal_noise():
+    env = NaoKickEnv(noise="nominal", episode_duration_s=10.0)
+    env.reset(seed=3)
+    start = env.sim.torso_position()
+    action = np.zeros(25, np.float32)
+    for _ in range(1000):
+        _, _, terminated, truncated, info = env.step(action)
+        assert not terminated, "the robot fell while standing"
+    assert truncated and not info["fell"]
+    drift = np.linalg.norm(env.sim.torso_position()[:2] - start[:2])
+    assert drift < 0.01, f"torso drifted {drift * 1000:.1f} mm"
+    assert abs(env.sim.torso_position()[2] - start[2]) < 0.01
+
+
+def test_zero_stiffness_collapses():
+    env = NaoKickEnv(noise="none", control_stiffness=True, episode_duration_s=3.0)
+    env.reset(seed=0)
+    start_z = env.sim.torso_position()[2]
+    action = np.concatenate([np.zeros(25), -np.ones(25)]).astype(np.float32)  # stiffness 0
+    fell = False
+    for _ in range(300):
+        _, _, terminated, _, info = env.step(action)
+        if terminated:
+            fell = info["fell"]
+            break
+    assert fell, "the robot stayed up without motor torque"
+    assert env.sim.torso_position()[2] < start_z - 0.1
+
+
+def test_fsr_sum_is_body_weight_when_standing():
+    env = NaoKickEnv(noise="none")
+    env.reset(seed=0)
+    for _ in range(100):
+        obs, *_ = env.step(np.zeros(25, np.float32))
+    fsr = obs[slice(*env.observation_structure["fsr"])]
+    assert fsr.sum() * GRAVITY == pytest.approx(nao.total_mass() * GRAVITY, rel=0.05)
+    assert np.all(fsr > 0.05), "every FSR of a flat-standing foot carries load"
+
+
+def test_ball_rolled_at_two_metres_per_second_decelerates_like_carpet():
+    sim = NaoSim(TIMING_PRESETS["v5"])
+    sim.reset()
+    start = sim.torso_position()[:2] + np.array((1.0, 0.0))
+    sim.place_ball(start, np.array((2.0, 0.0)))
+    speeds, times = [], []
+    stiffness = np.ones(25)
+    for _ in range(300):
+        sim.step(sim.data.ctrl.copy(), stiffness)
+        speeds.append(np.linalg.norm(sim.ball_velocity()[:2]))
+        times.append(sim.time)
+    speeds, times = np.array(speeds), np.array(times)
+    rolling = (times > times[0] + 0.2) & (speeds > 0.3)  # after the initial slip/settle
+    decel = -np.polyfit(times[rolling], speeds[rolling], 1)[0]
+    assert 0.2 <= decel <= 0.4, f"deceleration {decel:.3f} m/s²"
+    assert decel == pytest.approx(ROLLING_DECELERATION, rel=0.15), "ball.ROLLING_DECELERATION disagrees with the sim"
+
+
+def test_rest_position_model():
+    p = rest_position(np.zeros(2), np.array((1.55, 0.0)))
+    assert p[0] == pytest.approx(1.55**2 / (2 * ROLLING_DECELERATION))
+
+
+@pytest.mark.parametrize("noise", ["none", "nominal", "harsh"])
+def test_encoder_readings_are_whole_counts(noise):
+    env = NaoKickEnv(noise=noise)
+    obs, _ = env.reset(seed=1)
+    sl = slice(*env.observation_structure["joint_position"])
+    readings = [obs[sl]]
+    for _ in range(20):
+        obs, *_ = env.step(np.zeros(25, np.float32))
+        readings.append(obs[sl])
+    counts = np.array(readings, dtype=np.float64) / ENCODER_RESOLUTION
+    np.testing.assert_allclose(counts, np.round(counts), atol=1e-3)  # float32 observation rounding
+    if noise != "none":
+        assert np.ptp(np.array(readings), axis=0).max() >= ENCODER_RESOLUTION * 0.99, "noise never changed a count"
