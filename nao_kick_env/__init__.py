@@ -4,8 +4,12 @@ Importing the package registers ``NaoKick-v0``.
 """
 
 import os
+import sys
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering by default; must precede `import mujoco`
+# Headless rendering by default. MuJoCo picks its GL backend when it is first imported, so this only takes
+# effect if nao_kick_env is imported first (or MUJOCO_GL is set in the environment).
+MUJOCO_IMPORTED_BEFORE_GL_SETUP = "mujoco" in sys.modules and "MUJOCO_GL" not in os.environ
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 from gymnasium.envs.registration import register
 

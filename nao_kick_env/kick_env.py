@@ -24,8 +24,9 @@ from nao_kick_env.sensors.noise import noise_level
 from nao_kick_env.sensors.sensors import SensorModel, SensorReading
 from nao_kick_env.sim.simulator import NaoSim
 from nao_kick_env.sim.timing import timing_preset
+from nao_kick_env.vision.observers import BALL_OBS_MODES, RobotFrame, VisionConfig, make_ball_observer
+from nao_kick_env.vision.tracker import BallEstimate
 
-BALL_OBS_MODES = ("oracle",)  # "vision" and "vision_model" arrive with the vision issue
 DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {
     "alive": 0.05, "approach": 2.0, "progress": 10.0, "action_rate": 0.05, "fall": 5.0, "success": 10.0,
     "extra_touch": 2.0,
@@ -73,7 +74,7 @@ class NaoKickEnv(gym.Env, EzPickle):
     | previous_action | 25 or 50 | 1 | the last action |
     | ball_position | 2 | m | ball estimate, robot frame (``ball_obs`` mode) |
     | ball_velocity | 2 | m/s | ball velocity estimate, robot frame |
-    | ball_visible | 1 | 1 | 1 when the estimate is current |
+    | ball_visible | 1 | 1 | 1 when a measurement arrived within 0.2 s (always 1 for ``oracle``) |
     | command | 3 | 1, 1, m | cos and sin of the target direction (robot frame), target distance |
     | time | 1 | s | time since the kick command (episode start) |
 
@@ -107,7 +108,9 @@ class NaoKickEnv(gym.Env, EzPickle):
       (83.3 Hz, 3 cycles ≈ 36 ms) or a ``Timing``.
     - ``noise``: ``"none"``, ``"nominal"``, ``"harsh"`` (``nao_kick_env.sensors.noise``) or a ``NoiseLevel``.
     - ``randomize``: ``False``, ``True`` (default ranges) or a ``DomainRandomization``.
-    - ``ball_obs``: ``"oracle"`` (ground truth); ``"vision"``/``"vision_model"`` come with the vision issue.
+    - ``ball_obs``: ``"oracle"`` (ground truth), ``"vision"`` (rendered cameras → OpenCV → projection →
+      tracker) or ``"vision_model"`` (the fitted error model of ``vision``, fast); ``vision``: a
+      ``VisionConfig`` (resolutions, frame rate, latency).
     - ``control_stiffness``: add 25 stiffness entries to the action.
     - ``episode_duration_s``: time limit [s]. ``scenario``: a ``KickScenario``.
     - ``reward_weights``: overrides of ``DEFAULT_REWARD_WEIGHTS`` by name.
@@ -138,10 +141,11 @@ class NaoKickEnv(gym.Env, EzPickle):
         render_mode: str | None = None,
         render_width: int = 320,
         render_height: int = 240,
+        vision: VisionConfig | None = None,
     ) -> None:
         EzPickle.__init__(self, timing, noise, randomize, ball_obs, control_stiffness, episode_duration_s,
                           scenario, reward_weights, fall_height, fall_tilt_deg, render_mode, render_width,
-                          render_height)
+                          render_height, vision)
         self.timing = timing_preset(timing)
         self.noise = noise_level(noise)
         if ball_obs not in BALL_OBS_MODES:
@@ -170,6 +174,8 @@ class NaoKickEnv(gym.Env, EzPickle):
             randomize = DomainRandomization()
         elif randomize is not False and not isinstance(randomize, DomainRandomization):
             raise ValueError(f"randomize must be a bool or a DomainRandomization, got {randomize!r}")
+        if vision is not None and not isinstance(vision, VisionConfig):
+            raise ValueError(f"vision must be a VisionConfig or None, got {type(vision).__name__}")
 
         self.ball_obs = ball_obs
         self.control_stiffness = bool(control_stiffness)
@@ -184,6 +190,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         self.sim = NaoSim(self.timing, scene="scene_kick")
         self.sensors = SensorModel(self.noise, self.timing.sensor_delay)
         self.randomizer = Randomizer(self.sim, randomize) if randomize else None
+        self.ball_observer = make_ball_observer(ball_obs, self.sim.model, vision)
         self.dt = self.timing.control_dt
         self.max_steps = round(episode_duration_s / self.dt)
 
@@ -221,6 +228,8 @@ class NaoKickEnv(gym.Env, EzPickle):
 
         sensor_rng = np.random.default_rng(rng.integers(2**63))
         reading = self.sensors.reset(sensor_rng, self.sim)
+        self.ball_observer.reset(self.sim, reading, RobotFrame(self._robot_origin, self._robot_rot),
+                                 np.random.default_rng(rng.integers(2**63)))
         self._last_encoder = reading.position
         self._prev_action = np.zeros(self.action_space.shape, np.float64)
         self._step_count = 0
@@ -230,7 +239,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         self._toe_distance = self._nearest_toe_distance(ball_p)
         rest = rest_position(ball_p, ball_v)
         self._target_error = self.tracker.rest_to_target(rest)
-        obs = self._observation(reading, ball_p, ball_v, np.zeros(NUM_LOLA_JOINTS))
+        obs = self._observation(reading, self.ball_observer.observe(reading), np.zeros(NUM_LOLA_JOINTS))
         info = {"task": self.task, **self.tracker.metrics(rest, False)}
         if self.render_mode == "human":
             self.render()
@@ -286,7 +295,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         velocity = (reading.position - self._last_encoder) / self.dt
         self._last_encoder = reading.position
         self._prev_action = a
-        obs = self._observation(reading, ball_p, ball_v, velocity)
+        obs = self._observation(reading, self.ball_observer.observe(reading), velocity)
         info = {f"reward_{k}": v for k, v in terms.items()}
         info.update(metrics)
         if self.render_mode == "human":
@@ -317,6 +326,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         self._viewer.sync()
 
     def close(self) -> None:
+        self.ball_observer.close()
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
@@ -340,15 +350,11 @@ class NaoKickEnv(gym.Env, EzPickle):
         data = self.sim.data
         return bool(data.qpos[2] < self.fall_height or data.xmat[self.sim.torso_body, 8] < self.fall_cos_tilt)
 
-    def _observation(self, reading: SensorReading, ball_p: np.ndarray, ball_v: np.ndarray,
-                     velocity: np.ndarray) -> np.ndarray:
+    def _observation(self, reading: SensorReading, ball: BallEstimate, velocity: np.ndarray) -> np.ndarray:
         """Concatenate in the order of ``observation_structure`` (a test checks the two agree)."""
-        (c, ms), (s, _) = self._robot_rot.tolist()  # world from robot = ((c, −s), (s, c))
-        px, py = ball_p[0] - self._robot_origin[0], ball_p[1] - self._robot_origin[1]
-        vx, vy = ball_v[0], ball_v[1]
-        tail = np.array((c * px + s * py, ms * px + c * py, c * vx + s * vy, ms * vx + c * vy, 1.0,
-                         *self._command, self._step_count * self.dt))
+        tail = np.array((float(ball.visible), *self._command, self._step_count * self.dt))
         obs = np.concatenate((reading.position, velocity, reading.gyroscope, reading.accelerometer,
-                              reading.angles, reading.fsr, self._prev_action, tail)).astype(np.float32)
+                              reading.angles, reading.fsr, self._prev_action, ball.position, ball.velocity,
+                              tail)).astype(np.float32)
         self._obs = obs
         return obs

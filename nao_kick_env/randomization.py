@@ -25,6 +25,9 @@ class DomainRandomization:
     kd_scale: tuple[float, float] = (0.8, 1.2)  # per servo, damping gain
     extra_command_delay: tuple[int, int] = (0, 1)  # [control cycles], inclusive
     ball_mass_kg: tuple[float, float] = (0.040, 0.048)
+    light_scale: tuple[float, float] = (0.75, 1.25)  # diffuse and ambient light
+    carpet_tint: float = 0.08  # ± per RGB channel of the carpet colour
+    ball_tint: tuple[float, float] = (0.85, 1.0)  # the ball's white, per channel
 
 
 class Randomizer:
@@ -40,6 +43,11 @@ class Randomizer:
         self._inertia = m.body_inertia.copy()
         self._ipos = m.body_ipos.copy()
         self._friction = m.geom_friction.copy()
+        self._light = (m.light_diffuse.copy(), m.light_ambient.copy(), m.vis.headlight.diffuse.copy(),
+                       m.vis.headlight.ambient.copy())
+        self._mat_rgba = m.mat_rgba.copy()
+        self._carpet = m.material("carpet").id if sim.has_ball else None
+        self._ball_mat = m.material("ball").id if sim.has_ball else None
 
     def apply(self, rng: np.random.Generator) -> int:
         """Draw and apply a randomization; returns the extra command delay [cycles]."""
@@ -57,6 +65,15 @@ class Randomizer:
             ball_scale = rng.uniform(*r.ball_mass_kg) / self._mass[self._ball_body]
             m.body_mass[self._ball_body] = self._mass[self._ball_body] * ball_scale
             m.body_inertia[self._ball_body] = self._inertia[self._ball_body] * ball_scale
+        light = rng.uniform(*r.light_scale)
+        m.light_diffuse[:] = self._light[0] * light
+        m.light_ambient[:] = self._light[1] * light
+        m.vis.headlight.diffuse[:] = self._light[2] * light
+        m.vis.headlight.ambient[:] = self._light[3] * light
+        if self._carpet is not None:
+            m.mat_rgba[self._carpet, :3] = np.clip(self._mat_rgba[self._carpet, :3]
+                                                   + rng.uniform(-r.carpet_tint, r.carpet_tint, 3), 0.0, 1.0)
+            m.mat_rgba[self._ball_mat, :3] = self._mat_rgba[self._ball_mat, :3] * rng.uniform(*r.ball_tint, 3)
         mujoco.mj_setConst(m, self.sim.data)
         return int(rng.integers(r.extra_command_delay[0], r.extra_command_delay[1] + 1))
 
@@ -67,4 +84,7 @@ class Randomizer:
         m.body_inertia[:] = self._inertia
         m.body_ipos[:] = self._ipos
         m.geom_friction[:] = self._friction
+        m.light_diffuse[:], m.light_ambient[:] = self._light[0], self._light[1]
+        m.vis.headlight.diffuse[:], m.vis.headlight.ambient[:] = self._light[2], self._light[3]
+        m.mat_rgba[:] = self._mat_rgba
         self.sim.servos.set_gain_scale(1.0, 1.0)

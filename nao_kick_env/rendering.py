@@ -1,4 +1,5 @@
-"""Offscreen rendering with fast visual settings (no multisampling, no shadows, no reflections).
+"""Offscreen rendering with fast visual settings (no multisampling, no shadows, no reflections, coarse
+tessellation).
 
 Headless by default: ``nao_kick_env`` sets ``MUJOCO_GL=egl`` unless it is already set (it must be set
 before ``mujoco`` is first imported).
@@ -19,12 +20,15 @@ def make_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Rend
     try:
         renderer = mujoco.Renderer(model, height, width)
     except Exception as exc:  # the GL backends raise a variety of types
+        import nao_kick_env
+
         backend = os.environ.get("MUJOCO_GL", "(unset)")
+        hint = (" mujoco was imported before nao_kick_env, so MUJOCO_GL=egl came too late: import nao_kick_env "
+                "first or export MUJOCO_GL=egl." if nao_kick_env.MUJOCO_IMPORTED_BEFORE_GL_SETUP else "")
         raise RuntimeError(
-            f"no OpenGL backend for offscreen rendering (MUJOCO_GL={backend}): {exc}. Headless machines need "
-            "EGL (Debian: libegl1 libgl1-mesa-dri) with MUJOCO_GL=egl, or OSMesa (libosmesa6) with "
-            "MUJOCO_GL=osmesa, set before mujoco is imported.") from exc
-    for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
-                 mujoco.mjtRndFlag.mjRND_SKYBOX):
+            f"no OpenGL backend for offscreen rendering (MUJOCO_GL={backend}): {exc}.{hint} Headless machines "
+            "need EGL (Debian: libegl1 libegl-mesa0 libgl1-mesa-dri) with MUJOCO_GL=egl, or OSMesa (libosmesa6) "
+            "with MUJOCO_GL=osmesa, set before mujoco is imported.") from exc
+    for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
         renderer.scene.flags[flag] = 0
     return renderer

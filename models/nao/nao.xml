@@ -4,7 +4,8 @@
   <option timestep="0.002" integrator="implicitfast" cone="elliptic"/>
   <default>
     <default class="nao">
-      <geom rgba="0.85 0.85 0.88 1" friction="0.7 0.005 0.0001" condim="3"/>
+      <!-- grey plastic: never as bright as the ball's white nor as dark as its black patches -->
+      <geom rgba="0.4 0.4 0.42 1" friction="0.7 0.005 0.0001" condim="3"/>
       <site group="4"/>
     </default>
     <default class="foot">

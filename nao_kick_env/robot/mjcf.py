@@ -227,7 +227,8 @@ def robot_xml() -> str:
   <option timestep="0.002" integrator="implicitfast" cone="elliptic"/>
   <default>
     <default class="nao">
-      <geom rgba="0.85 0.85 0.88 1" friction="0.7 0.005 0.0001" condim="3"/>
+      <!-- grey plastic: never as bright as the ball's white nor as dark as its black patches -->
+      <geom rgba="0.4 0.4 0.42 1" friction="0.7 0.005 0.0001" condim="3"/>
       <site group="4"/>
     </default>
     <default class="foot">
@@ -248,7 +249,7 @@ def robot_xml() -> str:
 
 
 _VISUAL = """  <visual>
-    <quality offsamples="0" shadowsize="0"/>
+    <quality offsamples="0" shadowsize="0" numslices="16" numstacks="10"/>
     <global offwidth="640" offheight="480"/>
     <headlight ambient="0.45 0.45 0.45" diffuse="0.6 0.6 0.6" specular="0 0 0"/>
   </visual>
@@ -336,8 +337,9 @@ def scene_kick_xml(standing_height: float) -> str:
     return f"""<mujoco model="nao kick scene">
   <include file="nao.xml"/>
 {_VISUAL}  <asset>
-    <texture name="carpet" type="2d" builtin="flat" rgb1="0.18 0.5 0.2" width="64" height="64"/>
-    <material name="carpet" texture="carpet" reflectance="0"/>
+    <texture name="hall" type="skybox" builtin="gradient" rgb1="0.75 0.78 0.82" rgb2="0.45 0.47 0.5"
+             width="64" height="64"/>
+    <material name="carpet" rgba="0.18 0.5 0.2 1" reflectance="0"/>
     <material name="line" rgba="0.95 0.95 0.95 1"/>
     <material name="goal" rgba="1 1 1 1"/>
     <texture name="ball" type="cube" builtin="checker" rgb1="0.97 0.97 0.97" rgb2="0.08 0.08 0.08"

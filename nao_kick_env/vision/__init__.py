@@ -1,0 +1,1 @@
+"""The ball seen through the NAO's cameras: render, detect (OpenCV), project to the ground, track."""

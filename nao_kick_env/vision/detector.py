@@ -1,0 +1,164 @@
+"""Finding the SPL ball (white with black patches) on the green carpet with OpenCV.
+
+1. Pixels are classified by RGB: *white* (every channel bright), *black* (every channel dark). Only the
+   ball has black on the field (robot plastic is grey, lines and goals white, the hall light).
+2. Each black blob seeds a region of interest; inside it the white-or-black component containing the blob
+   is the ball candidate, whatever part of it is occluded (by a foot) or cut by the image border.
+3. A circle is fitted to the candidate's outline where it borders the carpet (not the image border, not an
+   occluder), by algebraic least squares with two rounds of outlier trimming, for a sub-pixel centre and
+   radius.
+4. A candidate is a ball only if its circle is filled mostly by white and black pixels with both present;
+   otherwise the detector reports no ball.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import math
+
+import cv2
+import numpy as np
+
+
+_MAX_FIT_POINTS = 40  # outline points used by the circle fit (evenly subsampled)
+_CLEAN_FIT_SCORE = 0.8  # below this inlier fraction the candidate is refitted with field lines cut away
+
+
+@dataclass(frozen=True)
+class Detection:
+    """A ball in an image: circle centre (u, v) and radius [px] (pixel centres at i + 0.5)."""
+
+    u: float
+    v: float
+    radius: float
+    score: float  # fraction of outline points on the fitted circle
+
+
+@dataclass(frozen=True)
+class DetectorParams:
+    white_min_v: int = 135  # every RGB channel at least this (the ball's shaded side included)
+    black_max_v: int = 60  # every RGB channel at most this
+    min_black_area: int = 2  # [px]
+    min_radius: float = 2.0  # [px]
+    max_radius: float = 200.0  # [px]
+    min_outline_points: int = 8
+    min_inlier_fraction: float = 0.35
+    min_ball_fill: float = 0.6  # white-or-black fraction inside the fitted circle
+    min_black_fill: float = 0.04
+    min_white_fill: float = 0.10
+    max_candidates: int = 4
+
+
+def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
+    """Algebraic (Kåsa) least-squares circle through points (N, 2): centre x, y and radius."""
+    n = len(points)
+    x, y = points[:, 0], points[:, 1]
+    mx, my = float(x.mean()), float(y.mean())
+    x, y = x - mx, y - my  # centred: the normal equations decouple (Σx = Σy = 0)
+    z = x * x + y * y
+    sxx, sxy, syy, bx, by = float(x @ x), float(x @ y), float(y @ y), float(x @ z), float(y @ z)
+    det = sxx * syy - sxy * sxy
+    if det <= 1e-12:
+        return mx, my, 0.0
+    cx, cy = 0.5 * (bx * syy - by * sxy) / det, 0.5 * (sxx * by - sxy * bx) / det
+    return float(cx + mx), float(cy + my), math.sqrt(max(float(z.sum()) / n + cx * cx + cy * cy, 0.0))
+
+
+class BallDetector:
+    """Stateless SPL-ball detector; ``detect`` returns the best ball or ``None``.
+
+    Black blobs are found on the whole image (an empty frame costs two OpenCV calls); the rest runs in a
+    region around each blob.
+    """
+
+    def __init__(self, params: DetectorParams | None = None) -> None:
+        self.p = params or DetectorParams()
+        self._kernel = np.ones((3, 3), np.uint8)
+
+    def detect(self, rgb: np.ndarray) -> Detection | None:
+        p = self.p
+        h, w = rgb.shape[:2]
+        # search on the green channel alone (every dark pixel has a dark green); refine per region below
+        _, dark = cv2.threshold(cv2.extractChannel(rgb, 1), p.black_max_v, 255, cv2.THRESH_BINARY_INV)
+        if cv2.countNonZero(dark) == 0:
+            return None
+        blobs, _ = cv2.findContours(dark, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        blobs = sorted(blobs, key=len, reverse=True)[: p.max_candidates]
+        best: Detection | None = None
+        for blob in blobs:
+            x, y, bw, bh = cv2.boundingRect(blob)
+            if best is not None and (x + bw / 2 - best.u) ** 2 + (y + bh / 2 - best.v) ** 2 <= best.radius**2:
+                continue  # another patch of the ball already found
+            size = max(bw, bh)
+            # a black patch spans at least half the ball's width: the ball lies within one patch size of it
+            margin = size + 4
+            x0, y0 = max(x - margin, 0), max(y - margin, 0)
+            x1, y1 = min(x + bw + margin, w), min(y + bh + margin, h)
+            roi = rgb[y0:y1, x0:x1]
+            black = cv2.inRange(roi, (0, 0, 0), (p.black_max_v,) * 3)
+            seed = (int(blob[0, 0, 0]) - x0, int(blob[0, 0, 1]) - y0)
+            det = self._fit_candidate(roi, black, seed, x0, y0, (w, h), size)
+            if det is not None and (best is None or det.score > best.score):
+                best = det
+        return best
+
+    def _fit_candidate(self, roi: np.ndarray, black: np.ndarray, seed: tuple[int, int], x0: int, y0: int,
+                       image_size: tuple[int, int], patch_size: int) -> Detection | None:
+        white = cv2.inRange(roi, (self.p.white_min_v,) * 3, (255, 255, 255))
+        ball = cv2.morphologyEx(cv2.bitwise_or(white, black), cv2.MORPH_CLOSE, self._kernel)
+        det = self._fit_mask(ball.copy(), black, seed, x0, y0, image_size)
+        if det is None or det.score < _CLEAN_FIT_SCORE:
+            # a field line touching the ball: opening with a disc about half the patch size cuts it away (lines
+            # are thinner than the ball) and keeps the ball's round outline
+            k = int(np.clip(patch_size // 2, 3, 15)) | 1
+            opened = cv2.morphologyEx(ball, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+            retry = self._fit_mask(opened, black, seed, x0, y0, image_size)
+            if retry is not None and (det is None or retry.score > det.score):
+                det = retry
+        return det
+
+    def _fit_mask(self, ball: np.ndarray, black: np.ndarray, seed: tuple[int, int], x0: int, y0: int,
+                  image_size: tuple[int, int]) -> Detection | None:
+        """Fit the circle to the component of ``ball`` (modified) that holds the black seed pixel."""
+        p = self.p
+        if ball[seed[1], seed[0]] == 0:  # the seed is dark but not black (e.g. a shadowed robot part)
+            return None
+        cv2.floodFill(ball, None, seed, 128)
+        component = cv2.compare(ball, 128, cv2.CMP_EQ)
+        contours, _ = cv2.findContours(component, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        if not contours:
+            return None
+        pts = max(contours, key=len)[:, 0, :] + (x0, y0)
+        w, h = image_size
+        inside = (pts[:, 0] > 0) & (pts[:, 1] > 0) & (pts[:, 0] < w - 1) & (pts[:, 1] < h - 1)
+        outline = pts[inside].astype(np.float64)
+        outline = outline[:: max(1, len(outline) // _MAX_FIT_POINTS)]
+        if len(outline) < p.min_outline_points:
+            return None
+        cx, cy, r = fit_circle(outline)
+        d = np.abs(np.hypot(outline[:, 0] - cx, outline[:, 1] - cy) - r)
+        inliers = outline[d <= max(1.0, 0.15 * r)]
+        if len(inliers) < p.min_outline_points:
+            return None
+        cx, cy, r = fit_circle(inliers)
+        r += 0.5  # the contour runs along the outermost ball pixels: the edge lies half a pixel further out
+        score = len(inliers) / len(outline)
+        if not (p.min_radius <= r <= p.max_radius) or score < p.min_inlier_fraction:
+            return None
+        if not self._filled_like_a_ball(component, black, cx - x0, cy - y0, r):
+            return None
+        return Detection(cx + 0.5, cy + 0.5, r, score)
+
+    def _filled_like_a_ball(self, component: np.ndarray, black: np.ndarray, cx: float, cy: float, r: float) -> bool:
+        """Inside the circle (within the ROI), is the candidate mostly white-and-black with both present?"""
+        inside = np.zeros_like(component)
+        cv2.circle(inside, (round(cx), round(cy)), max(round(0.85 * r), 1), 255, -1)
+        n = cv2.countNonZero(inside)
+        if n == 0:
+            return False
+        fill = cv2.countNonZero(cv2.bitwise_and(component, inside)) / n
+        black_fill = cv2.countNonZero(cv2.bitwise_and(black, inside)) / n
+        white_fill = fill - black_fill
+        return (fill >= self.p.min_ball_fill and black_fill >= self.p.min_black_fill
+                and white_fill >= self.p.min_white_fill)
