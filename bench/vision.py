@@ -9,6 +9,7 @@ error model.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass
@@ -123,7 +124,7 @@ def summarize(records: list[FrameRecord]) -> dict:
             out[f"{cam}_detect_ms_median"] = float(np.median([r.detect_ms for r in rs]))
     out["detection_rate"] = float(np.mean([r.measurement.measured is not None for r in records]))
     bins = []
-    for lo, hi in zip(BENCH_DISTANCE_EDGES[:-1], BENCH_DISTANCE_EDGES[1:], strict=True):
+    for lo, hi in itertools.pairwise(BENCH_DISTANCE_EDGES):
         rs = [r for r in records if lo <= r.measurement.distance < hi]
         errors = [math.dist(r.measurement.measured, r.measurement.truth) for r in rs if r.measurement.measured]
         rel = [math.dist(r.measurement.measured, r.measurement.truth) / r.measurement.distance

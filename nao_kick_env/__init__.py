@@ -11,7 +11,7 @@ import sys
 MUJOCO_IMPORTED_BEFORE_GL_SETUP = "mujoco" in sys.modules and "MUJOCO_GL" not in os.environ
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from gymnasium.envs.registration import register
+from gymnasium.envs.registration import register  # noqa: E402
 
 __version__ = "0.1.0"
 

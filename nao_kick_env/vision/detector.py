@@ -13,13 +13,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
-
 
 _MAX_FIT_POINTS = 40  # outline points used by the circle fit (evenly subsampled)
 _CLEAN_FIT_SCORE = 0.8  # below this inlier fraction the candidate is refitted with field lines cut away
