@@ -16,8 +16,9 @@ import numpy as np
 from nao_kick_env.kick_env import NaoKickEnv
 
 
-def run(steps: int = 2000, repeats: int = 3, timing: str = "v5", noise: str = "nominal") -> dict:
-    env = NaoKickEnv(timing=timing, noise=noise, episode_duration_s=1e6)
+def run(steps: int = 2000, repeats: int = 3, timing: str = "v5", noise: str = "nominal",
+        ball_obs: str = "oracle") -> dict:
+    env = NaoKickEnv(timing=timing, noise=noise, ball_obs=ball_obs, episode_duration_s=1e6)
     action = np.zeros(env.action_space.shape, np.float32)
     model, data = env.sim.model, env.sim.data
     substeps = env.timing.substeps
@@ -39,6 +40,7 @@ def run(steps: int = 2000, repeats: int = 3, timing: str = "v5", noise: str = "n
         "benchmark": "env",
         "timing": timing,
         "noise": noise,
+        "ball_obs": ball_obs,
         "physics_dt_s": env.timing.physics_dt,
         "control_dt_s": env.timing.control_dt,
         "steps_per_round": steps,

@@ -94,11 +94,12 @@ class VisionBench:
 
 
 def collect(samples: int, seed: int = 0, noise: str = "nominal", distance: tuple[float, float] = (0.2, 3.0),
-            bearing_deg: tuple[float, float] = (-25.0, 25.0), progress: bool = False) -> list[FrameRecord]:
+            bearing_deg: tuple[float, float] = (-25.0, 25.0), config: VisionConfig | None = None,
+            progress: bool = False) -> list[FrameRecord]:
     """``samples`` measurements at uniformly random ball positions, one robot episode each."""
     from tqdm import tqdm
 
-    bench = VisionBench(noise)
+    bench = VisionBench(noise, config)
     rng = np.random.default_rng(seed)
     records = []
     for k in tqdm(range(samples), disable=not progress, desc="vision frames", unit="frame"):
@@ -139,6 +140,7 @@ def summarize(records: list[FrameRecord]) -> dict:
 
 
 def run(samples: int = 400, seed: int = 0, noise: str = "nominal") -> dict:
+    """Figures for the default cameras: bottom 320×240 (balls up to ≈ 0.7 m), top 640×480 (beyond)."""
     records = collect(samples, seed, noise, progress=True)
     return {"benchmark": "vision", "noise": noise, "samples": samples, **summarize(records)}
 

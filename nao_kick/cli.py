@@ -3,6 +3,9 @@
     nao-kick eval --controller stand --episodes 10 --json out.json
     nao-kick bench env --json bench.json
     nao-kick bench timestep
+    nao-kick bench vision --json vision.json
+    nao-kick vision --episodes 1 --out DIR    # annotated frames + video
+    nao-kick vision fit-model                 # refit models/vision/vision_model.json
     nao-kick model            # regenerate models/nao from the parameter table
 """
 
@@ -50,11 +53,25 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.name == "env":
         from bench.env_throughput import run
 
-        out = run(steps=args.steps, repeats=args.repeats, timing=args.timing)
-        print(f"env_steps_per_s           {out['env_steps_per_s']:.0f}")
+        out = run(steps=args.steps, repeats=args.repeats, timing=args.timing, ball_obs=args.ball_obs)
+        print(f"env_steps_per_s           {out['env_steps_per_s']:.0f}  (ball_obs {out['ball_obs']})")
         print(f"physics_only_steps_per_s  {out['physics_only_steps_per_s']:.0f}")
         print(f"ratio                     {out['ratio']:.3f}  (timing {out['timing']}, "
               f"physics {1 / out['physics_dt_s']:.0f} Hz, control {1 / out['control_dt_s']:.1f} Hz)")
+    elif args.name == "vision":
+        from bench.vision import run
+
+        out = run(samples=args.samples, noise=args.noise)
+        for key, value in out.items():
+            if not key.endswith("by_distance"):
+                print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
+        print("distance [m]   frames  detected  error median [m]  p95 [m]  median/distance")
+        for row in out["by_distance"]:
+            lo, hi = row["distance_m"]
+            med, p95, rel = row["error_m_median"], row["error_m_p95"], row["error_rel_median"]
+            print(f"{lo:4.1f}–{hi:<4.1f}     {row['frames']:5d}  {row['detection_rate'] or 0:8.3f}  "
+                  f"{med if med is None else f'{med:15.4f}'}  {p95 if p95 is None else f'{p95:7.4f}'}  "
+                  f"{rel if rel is None else f'{rel:15.4f}'}")
     else:
         from bench.timestep_accuracy import run
 
@@ -64,6 +81,26 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         for rate, row in out["results"].items():
             print(f"  {rate:>7s}: " + "  ".join(f"{k} {v:.2e}" for k, v in row.items()))
     _write_json(out, args.json)
+    return 0
+
+
+def _cmd_vision(args: argparse.Namespace) -> int:
+    if args.action == "fit-model":
+        from bench.vision import fit_error_model
+        from nao_kick_env.vision.error_model import default_model_path
+
+        model = fit_error_model(samples=args.samples, seed=args.seed, noise=args.noise)
+        path = args.out or default_model_path()
+        model.save(path)
+        print(f"wrote {path} ({len(model.bins)} bins from {args.samples} frames)")
+        return 0
+    from nao_kick.vision_view import run
+
+    if args.out is None:
+        raise ValueError("nao-kick vision needs --out DIR")
+    for summary in run(args.out, episodes=args.episodes, seed=args.seed, noise=args.noise):
+        print(json.dumps(summary))
+    print(f"wrote frames, vision.mp4 and summary.json under {args.out}")
     return 0
 
 
@@ -93,12 +130,24 @@ def build_parser() -> argparse.ArgumentParser:
     ev.set_defaults(func=_cmd_eval)
 
     be = sub.add_parser("bench", help="run a benchmark (prints figures, optional JSON)")
-    be.add_argument("name", choices=("env", "timestep"))
+    be.add_argument("name", choices=("env", "timestep", "vision"))
     be.add_argument("--steps", type=int, default=2000, help="env: control steps per round")
     be.add_argument("--repeats", type=int, default=3, help="env: rounds (best is reported)")
     be.add_argument("--timing", default="v5", help="env: timing preset")
+    be.add_argument("--ball-obs", default="oracle", help="env: ball observation mode")
+    be.add_argument("--samples", type=int, default=400, help="vision: frames measured")
+    be.add_argument("--noise", default="nominal", help="vision: sensor noise level")
     be.add_argument("--json", type=Path, default=None)
     be.set_defaults(func=_cmd_bench)
+
+    vi = sub.add_parser("vision", help="vision debug view, or fit the vision_model error model")
+    vi.add_argument("action", nargs="?", choices=("view", "fit-model"), default="view")
+    vi.add_argument("--episodes", type=int, default=1)
+    vi.add_argument("--seed", type=int, default=0)
+    vi.add_argument("--noise", default="nominal")
+    vi.add_argument("--samples", type=int, default=3000, help="fit-model: frames measured")
+    vi.add_argument("--out", type=Path, default=None, help="view: output folder; fit-model: model file")
+    vi.set_defaults(func=_cmd_vision)
 
     mo = sub.add_parser("model", help="regenerate the NAO model folder from the parameter table")
     mo.add_argument("--out", type=Path, default=None, help="output folder (default: the shipped models/nao)")

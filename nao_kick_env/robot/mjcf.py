@@ -339,7 +339,7 @@ def scene_kick_xml(standing_height: float) -> str:
 {_VISUAL}  <asset>
     <texture name="hall" type="skybox" builtin="gradient" rgb1="0.75 0.78 0.82" rgb2="0.45 0.47 0.5"
              width="64" height="64"/>
-    <material name="carpet" rgba="0.18 0.5 0.2 1" reflectance="0"/>
+    <material name="carpet" rgba="0.18 0.5 0.2 1" reflectance="0" specular="0" shininess="0"/>
     <material name="line" rgba="0.95 0.95 0.95 1"/>
     <material name="goal" rgba="1 1 1 1"/>
     <texture name="ball" type="cube" builtin="checker" rgb1="0.97 0.97 0.97" rgb2="0.08 0.08 0.08"

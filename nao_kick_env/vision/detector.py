@@ -51,16 +51,36 @@ class DetectorParams:
 def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
     """Algebraic (Kåsa) least-squares circle through points (N, 2): centre x, y and radius."""
     n = len(points)
-    x, y = points[:, 0], points[:, 1]
-    mx, my = float(x.mean()), float(y.mean())
-    x, y = x - mx, y - my  # centred: the normal equations decouple (Σx = Σy = 0)
-    z = x * x + y * y
-    sxx, sxy, syy, bx, by = float(x @ x), float(x @ y), float(y @ y), float(x @ z), float(y @ z)
+    mean = points.mean(axis=0)
+    a = np.empty((n, 3))
+    a[:, :2] = points - mean  # centred: the normal equations decouple (Σx = Σy = 0)
+    a[:, 2] = a[:, 0] ** 2 + a[:, 1] ** 2
+    (sxx, sxy, bx), (_, syy, by), (_, _, _) = (a.T @ a).tolist()
     det = sxx * syy - sxy * sxy
+    mx, my = mean.tolist()
     if det <= 1e-12:
         return mx, my, 0.0
     cx, cy = 0.5 * (bx * syy - by * sxy) / det, 0.5 * (sxx * by - sxy * bx) / det
-    return float(cx + mx), float(cy + my), math.sqrt(max(float(z.sum()) / n + cx * cx + cy * cy, 0.0))
+    return cx + mx, cy + my, math.sqrt(max(float(a[:, 2].sum()) / n + cx * cx + cy * cy, 0.0))
+
+
+def ransac_circle(points: np.ndarray, tolerance: float, hypotheses: int = 32) -> np.ndarray:
+    """Inlier mask of the circle through 3 of ``points`` (N, 2) that most points lie on (within
+    ``tolerance`` [px]). Deterministic: the triplets depend only on N."""
+    n = len(points)
+    idx = np.random.default_rng(n).integers(0, n, (hypotheses, 3))
+    a, b, c = points[idx[:, 0]], points[idx[:, 1]], points[idx[:, 2]]
+    # circumcentre of each triangle
+    d = 2.0 * (a[:, 0] * (b[:, 1] - c[:, 1]) + b[:, 0] * (c[:, 1] - a[:, 1]) + c[:, 0] * (a[:, 1] - b[:, 1]))
+    ok = np.abs(d) > 1e-9
+    d = np.where(ok, d, 1.0)
+    sa, sb, sc = (a * a).sum(1), (b * b).sum(1), (c * c).sum(1)
+    ux = (sa * (b[:, 1] - c[:, 1]) + sb * (c[:, 1] - a[:, 1]) + sc * (a[:, 1] - b[:, 1])) / d
+    uy = (sa * (c[:, 0] - b[:, 0]) + sb * (a[:, 0] - c[:, 0]) + sc * (b[:, 0] - a[:, 0])) / d
+    r = np.hypot(a[:, 0] - ux, a[:, 1] - uy)
+    dist = np.abs(np.hypot(points[None, :, 0] - ux[:, None], points[None, :, 1] - uy[:, None]) - r[:, None])
+    counts = np.where(ok, (dist <= tolerance).sum(1), -1)
+    return dist[int(np.argmax(counts))] <= tolerance
 
 
 class BallDetector:
@@ -86,8 +106,8 @@ class BallDetector:
         best: Detection | None = None
         for blob in blobs:
             x, y, bw, bh = cv2.boundingRect(blob)
-            if best is not None and (x + bw / 2 - best.u) ** 2 + (y + bh / 2 - best.v) ** 2 <= best.radius**2:
-                continue  # another patch of the ball already found
+            if best is not None and (x + bw / 2 - best.u) ** 2 + (y + bh / 2 - best.v) ** 2 <= (1.5 * best.radius) ** 2:
+                continue  # another patch (or a shaded rim pixel) of the ball already found
             size = max(bw, bh)
             # a black patch spans at least half the ball's width: the ball lies within one patch size of it
             margin = size + 4
@@ -95,7 +115,11 @@ class BallDetector:
             x1, y1 = min(x + bw + margin, w), min(y + bh + margin, h)
             roi = rgb[y0:y1, x0:x1]
             black = cv2.inRange(roi, (0, 0, 0), (p.black_max_v,) * 3)
-            seed = (int(blob[0, 0, 0]) - x0, int(blob[0, 0, 1]) - y0)
+            patch = black[y - y0:y - y0 + bh, x - x0:x - x0 + bw]
+            first = int(np.argmax(patch))  # a black pixel of this patch at full resolution
+            if patch.flat[first] == 0:
+                continue
+            seed = (x - x0 + first % patch.shape[1], y - y0 + first // patch.shape[1])
             det = self._fit_candidate(roi, black, seed, x0, y0, (w, h), size)
             if det is not None and (best is None or det.score > best.score):
                 best = det
@@ -107,17 +131,17 @@ class BallDetector:
         ball = cv2.morphologyEx(cv2.bitwise_or(white, black), cv2.MORPH_CLOSE, self._kernel)
         det = self._fit_mask(ball.copy(), black, seed, x0, y0, image_size)
         if det is None or det.score < _CLEAN_FIT_SCORE:
-            # a field line touching the ball: opening with a disc about half the patch size cuts it away (lines
-            # are thinner than the ball) and keeps the ball's round outline
+            # A field line or an occluder on the outline: fit robustly (RANSAC) to the outline after an opening
+            # with a disc about half the patch size, which cuts lines away (they are thinner than the ball).
             k = int(np.clip(patch_size // 2, 3, 15)) | 1
             opened = cv2.morphologyEx(ball, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
-            retry = self._fit_mask(opened, black, seed, x0, y0, image_size)
+            retry = self._fit_mask(opened, black, seed, x0, y0, image_size, robust=True)
             if retry is not None and (det is None or retry.score > det.score):
                 det = retry
         return det
 
     def _fit_mask(self, ball: np.ndarray, black: np.ndarray, seed: tuple[int, int], x0: int, y0: int,
-                  image_size: tuple[int, int]) -> Detection | None:
+                  image_size: tuple[int, int], robust: bool = False) -> Detection | None:
         """Fit the circle to the component of ``ball`` (modified) that holds the black seed pixel."""
         p = self.p
         if ball[seed[1], seed[0]] == 0:  # the seed is dark but not black (e.g. a shadowed robot part)
@@ -134,9 +158,12 @@ class BallDetector:
         outline = outline[:: max(1, len(outline) // _MAX_FIT_POINTS)]
         if len(outline) < p.min_outline_points:
             return None
-        cx, cy, r = fit_circle(outline)
-        d = np.abs(np.hypot(outline[:, 0] - cx, outline[:, 1] - cy) - r)
-        inliers = outline[d <= max(1.0, 0.15 * r)]
+        if robust:
+            inliers = outline[ransac_circle(outline, 1.5)]
+        else:
+            cx, cy, r = fit_circle(outline)
+            d = np.abs(np.hypot(outline[:, 0] - cx, outline[:, 1] - cy) - r)
+            inliers = outline[d <= max(1.5, 0.15 * r)]  # pixel quantization: ±1 px on small balls
         if len(inliers) < p.min_outline_points:
             return None
         cx, cy, r = fit_circle(inliers)
@@ -152,11 +179,8 @@ class BallDetector:
         """Inside the circle (within the ROI), is the candidate mostly white-and-black with both present?"""
         inside = np.zeros_like(component)
         cv2.circle(inside, (round(cx), round(cy)), max(round(0.85 * r), 1), 255, -1)
-        n = cv2.countNonZero(inside)
-        if n == 0:
-            return False
-        fill = cv2.countNonZero(cv2.bitwise_and(component, inside)) / n
-        black_fill = cv2.countNonZero(cv2.bitwise_and(black, inside)) / n
+        fill = cv2.mean(component, mask=inside)[0] / 255.0
+        black_fill = cv2.mean(black, mask=inside)[0] / 255.0
         white_fill = fill - black_fill
         return (fill >= self.p.min_ball_fill and black_fill >= self.p.min_black_fill
                 and white_fill >= self.p.min_white_fill)

@@ -7,7 +7,7 @@ reset. Camera poses then follow from the head-chain kinematics of the encoder re
 
 A ball's distance is measured twice: where the ray through the ball centre meets the plane of ball centres
 (z = radius), and from the ball's apparent size; the two are fused by their variances (the ray is precise
-near the robot, the size far away).
+near the robot, the size far away) unless they disagree by more than 3σ, when the ray alone is used.
 """
 
 from __future__ import annotations
@@ -89,7 +89,10 @@ def ball_on_ground(det: Detection, spec: CameraSpec, pose: CameraPose) -> np.nda
     if d[2] < -1e-3 and height > 0:
         d_ray = height / -d[2]
         var_ray = (d_ray * d_ray * ANGLE_STD / height) ** 2
-        distance = (d_ray / var_ray + d_size / var_size) / (1 / var_ray + 1 / var_size)
+        if (d_ray - d_size) ** 2 > 9.0 * (var_ray + var_size):
+            distance = d_ray  # the apparent size is off (a line or an occluder on the outline): trust the ray
+        else:
+            distance = (d_ray / var_ray + d_size / var_size) / (1 / var_ray + 1 / var_size)
     else:
         distance = d_size
     p = pose.position + distance * d
