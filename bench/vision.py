@@ -25,9 +25,10 @@ from nao_kick_env.vision.camera import CameraRig
 from nao_kick_env.vision.detector import BallDetector
 from nao_kick_env.vision.error_model import DISTANCE_EDGES, Measurement, VisionErrorModel, bin_statistics
 from nao_kick_env.vision.observers import VisionConfig
-from nao_kick_env.vision.projection import CameraPoseEstimator, ball_on_ground
+from nao_kick_env.vision.projection import CameraPoseEstimator, ball_on_ground, expected_radius_px
 
 BENCH_DISTANCE_EDGES = (0.2, 0.5, 1.0, 1.5, 2.0, 3.0)
+_MODEL_DRAWS = 10
 
 
 @dataclass
@@ -80,7 +81,7 @@ class VisionBench:
         t0 = time.perf_counter()
         rgb = self.rig.render(self.sim.data, camera)
         t1 = time.perf_counter()
-        det = self.detector.detect(rgb)
+        det = self.detect(camera, rgb)
         t2 = time.perf_counter()
         measured = None
         if det is not None:
@@ -88,6 +89,11 @@ class VisionBench:
             measured = None if p is None else (float(p[0]), float(p[1]))
         return FrameRecord(Measurement((float(p_robot[0]), float(p_robot[1])), measured), camera,
                            (t1 - t0) * 1e3, (t2 - t1) * 1e3)
+
+    def detect(self, camera: str, rgb: np.ndarray):
+        """Detect as the pipeline does: with the ball size the estimated camera pose expects."""
+        spec, pose = self.cameras[camera], self.pose.camera_pose(camera)
+        return self.detector.detect(rgb, lambda u, v: expected_radius_px(spec, pose, u, v))
 
     def close(self) -> None:
         self.rig.close()
@@ -153,14 +159,15 @@ def fit_error_model(samples: int = 3000, seed: int = 12345, noise: str = "nomina
 
 
 def compare_with_model(model: VisionErrorModel, records: list[FrameRecord], rng: np.random.Generator) -> list[dict]:
-    """Per-bin statistics of the pipeline and of the model drawn at the same true positions."""
-    vision = bin_statistics([r.measurement for r in records])
+    """Per distance bin: statistics of the pipeline's measurements and of the model drawn at the same true
+    positions (several draws per position, so the comparison's noise is the pipeline sample's)."""
+    vision = bin_statistics([r.measurement for r in records], by_bearing=False)
     sampled = []
     for r in records:
-        truth = np.array(r.measurement.truth)
-        m = model.sample(truth, rng)
-        sampled.append(Measurement(r.measurement.truth, None if m is None else (float(m[0]), float(m[1]))))
-    synthetic = bin_statistics(sampled)
+        for _ in range(_MODEL_DRAWS):
+            m = model.sample(np.array(r.measurement.truth), rng)
+            sampled.append(Measurement(r.measurement.truth, None if m is None else (float(m[0]), float(m[1]))))
+    synthetic = bin_statistics(sampled, by_bearing=False)
     rows = []
     for key in sorted(set(vision) & set(synthetic)):
         rows.append({"bin": key, "vision": vision[key], "model": synthetic[key]})

@@ -27,9 +27,10 @@ from nao_kick_env.sim.timing import timing_preset
 from nao_kick_env.vision.observers import BALL_OBS_MODES, RobotFrame, VisionConfig, make_ball_observer
 from nao_kick_env.vision.tracker import BallEstimate
 
+# In the order the terms are computed in ``step`` (their info keys are derived from it).
 DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {
-    "alive": 0.05, "approach": 2.0, "progress": 10.0, "action_rate": 0.05, "fall": 5.0, "success": 10.0,
-    "extra_touch": 2.0,
+    "alive": 0.05, "approach": 2.0, "progress": 10.0, "action_rate": 0.05, "fall": 5.0, "extra_touch": 2.0,
+    "success": 10.0,
 }
 _HAS_DISPLAY = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 # The toe: the front edge of the sole, this far ahead of the sole frame along its x axis [m].
@@ -181,6 +182,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         self.control_stiffness = bool(control_stiffness)
         self.scenario = scenario or KickScenario()
         self.reward_weights = weights
+        self._reward_keys = tuple(f"reward_{k}" for k in DEFAULT_REWARD_WEIGHTS)
         self.fall_height = float(fall_height)
         self.fall_cos_tilt = float(np.cos(np.deg2rad(fall_tilt_deg)))
         self.render_mode = render_mode
@@ -251,7 +253,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.abs(a).max() <= 1.0:  # also catches NaN; the common in-range case costs two operations
+        if not (a.min() >= -1.0 and a.max() <= 1.0):  # also catches NaN; in range, it costs two reductions
             if not np.isfinite(a).all():
                 raise ValueError(f"action contains NaN or inf at indices {np.flatnonzero(~np.isfinite(a)).tolist()}")
             a = np.minimum(np.maximum(a, -1.0), 1.0)
@@ -296,7 +298,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         self._last_encoder = reading.position
         self._prev_action = a
         obs = self._observation(reading, self.ball_observer.observe(reading), velocity)
-        info = {f"reward_{k}": v for k, v in terms.items()}
+        info = dict(zip(self._reward_keys, terms.values(), strict=True))
         info.update(metrics)
         if self.render_mode == "human":
             self.render()

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+import nao_kick_env  # noqa: F401  (sets MUJOCO_GL=egl before any test module imports mujoco)
+
 REFERENCE_URDF = Path(__file__).resolve().parents[2] / "shared/reference/nao/naoV50_generated_urdf/nao.urdf"
 
 

@@ -74,9 +74,12 @@ def test_out_of_range_actions_are_clipped():
     np.testing.assert_array_equal(o1, o2)
 
 
-def test_physics_blow_up_ends_episode_with_physics_error():
+@pytest.mark.parametrize("cycles_before", [0, 7])
+def test_physics_blow_up_ends_episode_with_physics_error(cycles_before):
     env = NaoKickEnv()
     env.reset(seed=0)
+    for _ in range(cycles_before):
+        env.step(np.zeros(25, np.float32))
     env.sim.data.qvel[:] = 1e30  # a state MuJoCo rejects
     obs, reward, terminated, truncated, info = env.step(np.zeros(25, np.float32))
     assert terminated and not truncated and reward == 0.0

@@ -67,6 +67,7 @@ class NaoSim:
         self._pending: deque[tuple[np.ndarray, np.ndarray]] = deque()
         self._stiffness: np.ndarray | None = None
         self._warning_count = 0
+        self._cycle_end = 0.0
 
     # ----------------------------------------------------------------- state
     def reset(self, extra_command_delay: int = 0) -> None:
@@ -83,6 +84,7 @@ class NaoSim:
         self._pending = deque([(home, ones)] * (self.timing.command_delay + extra_command_delay))
         self._stiffness = ones
         self._warning_count = self._fatal_warnings()
+        self._cycle_end = self.data.time
 
     def place_robot(self, x: float, y: float, yaw: float) -> None:
         """Put the torso at ground position (x, y) [m] with heading ``yaw`` [rad], keeping its height."""
@@ -119,6 +121,12 @@ class NaoSim:
         """Ball ground position [m] and linear velocity [m/s], world x-y (copies)."""
         return self.data.qpos[self._ball_qpos.start:self._ball_qpos.start + 2].copy(), \
             self.data.qvel[self._ball_qvel.start:self._ball_qvel.start + 2].copy()
+
+    def ball_state_xy(self) -> tuple[float, float, float, float]:
+        """Ball x, y [m] and vx, vy [m/s] in the world, as floats."""
+        q, v = self._ball_qpos.start, self._ball_qvel.start
+        qpos, qvel = self.data.qpos, self.data.qvel
+        return float(qpos[q]), float(qpos[q + 1]), float(qvel[v]), float(qvel[v + 1])
 
     def torso_position(self) -> np.ndarray:
         return self.data.qpos[:3].copy()
@@ -166,8 +174,12 @@ class NaoSim:
             for _ in range(self.timing.substeps):
                 mujoco.mj_step(model, data)
                 touched = touched or sensordata[adr] > 0.0
-        # MuJoCo warns and resets the state when it finds NaN or overflow in qpos, qvel or qacc.
-        error = self._physics_error() if self._fatal_warnings() != self._warning_count else None
+        # MuJoCo warns and resets the state (time 0) when it finds NaN or overflow in qpos, qvel or qacc. The
+        # time then falls short of the cycle's end, except in an episode's first cycle: count warnings there.
+        self._cycle_end += self.timing.control_dt
+        first_cycle = self._cycle_end <= self.timing.control_dt + 1e-9
+        suspicious = first_cycle or data.time < self._cycle_end - 0.5 * model.opt.timestep
+        error = self._physics_error() if suspicious and self._fatal_warnings() != self._warning_count else None
         return CycleResult(touched, error)
 
     def _fatal_warnings(self) -> int:
@@ -178,5 +190,6 @@ class NaoSim:
     def _physics_error(self) -> str:
         """Describe the failure after MuJoCo warned and reset the state."""
         self._warning_count = self._fatal_warnings()
+        self._cycle_end = self.data.time
         names = [w.name for w in _FATAL_WARNINGS if self.data.warning[w].number]
         return f"MuJoCo warning {', '.join(names)} (physics state was reset by MuJoCo)"

@@ -5,8 +5,9 @@
 2. Each black blob seeds a region of interest; inside it the white-or-black component containing the blob
    is the ball candidate, whatever part of it is occluded (by a foot) or cut by the image border.
 3. A circle is fitted to the candidate's outline where it borders the carpet (not the image border, not an
-   occluder), by algebraic least squares with two rounds of outlier trimming, for a sub-pixel centre and
-   radius.
+   occluder), by algebraic least squares with a round of outlier trimming, for a sub-pixel centre and
+   radius. A poor fit (a field line touching the ball) is redone with RANSAC after a morphological opening
+   that cuts thin lines away.
 4. A candidate is a ball only if its circle is filled mostly by white and black pixels with both present;
    otherwise the detector reports no ball.
 """
@@ -14,12 +15,15 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 _MAX_FIT_POINTS = 40  # outline points used by the circle fit (evenly subsampled)
+_PROBE_PX = 2.5  # outline points are kept if the pixel this far outside is carpet
+_GREEN_MARGIN = 25  # carpet: green exceeds red and blue by this much
 _CLEAN_FIT_SCORE = 0.8  # below this inlier fraction the candidate is refitted with field lines cut away
 
 
@@ -64,9 +68,25 @@ def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
     return cx + mx, cy + my, math.sqrt(max(float(a[:, 2].sum()) / n + cx * cx + cy * cy, 0.0))
 
 
-def ransac_circle(points: np.ndarray, tolerance: float, hypotheses: int = 32) -> np.ndarray:
+def _borders_carpet(roi: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Which outline points (ROI pixel coordinates) have carpet just outside them (not an occluder)."""
+    if len(pts) == 0:
+        return np.zeros(0, bool)
+    normal = pts - pts.mean(axis=0)
+    normal = normal / np.maximum(np.hypot(normal[:, 0], normal[:, 1]), 1e-9)[:, None]
+    probe = np.rint(pts + _PROBE_PX * normal).astype(np.intp)
+    h, w = roi.shape[:2]
+    np.clip(probe[:, 0], 0, w - 1, out=probe[:, 0])
+    np.clip(probe[:, 1], 0, h - 1, out=probe[:, 1])
+    rgb = roi[probe[:, 1], probe[:, 0]].astype(np.int16)
+    return (rgb[:, 1] - rgb[:, 0] > _GREEN_MARGIN) & (rgb[:, 1] - rgb[:, 2] > _GREEN_MARGIN)
+
+
+def ransac_circle(points: np.ndarray, tolerance: float, radius_range: tuple[float, float] | None = None,
+                  hypotheses: int = 32) -> np.ndarray:
     """Inlier mask of the circle through 3 of ``points`` (N, 2) that most points lie on (within
-    ``tolerance`` [px]). Deterministic: the triplets depend only on N."""
+    ``tolerance`` [px]), its radius in ``radius_range`` if given. Deterministic: the triplets depend only
+    on N."""
     n = len(points)
     idx = np.random.default_rng(n).integers(0, n, (hypotheses, 3))
     a, b, c = points[idx[:, 0]], points[idx[:, 1]], points[idx[:, 2]]
@@ -78,6 +98,8 @@ def ransac_circle(points: np.ndarray, tolerance: float, hypotheses: int = 32) ->
     ux = (sa * (b[:, 1] - c[:, 1]) + sb * (c[:, 1] - a[:, 1]) + sc * (a[:, 1] - b[:, 1])) / d
     uy = (sa * (c[:, 0] - b[:, 0]) + sb * (a[:, 0] - c[:, 0]) + sc * (b[:, 0] - a[:, 0])) / d
     r = np.hypot(a[:, 0] - ux, a[:, 1] - uy)
+    if radius_range is not None:
+        ok &= (r >= radius_range[0]) & (r <= radius_range[1])
     dist = np.abs(np.hypot(points[None, :, 0] - ux[:, None], points[None, :, 1] - uy[:, None]) - r[:, None])
     counts = np.where(ok, (dist <= tolerance).sum(1), -1)
     return dist[int(np.argmax(counts))] <= tolerance
@@ -94,7 +116,10 @@ class BallDetector:
         self.p = params or DetectorParams()
         self._kernel = np.ones((3, 3), np.uint8)
 
-    def detect(self, rgb: np.ndarray) -> Detection | None:
+    def detect(self, rgb: np.ndarray, expected_radius: Callable[[float, float], float | None] | None = None
+               ) -> Detection | None:
+        """The best ball in ``rgb``, or ``None``. ``expected_radius(u, v)`` [px], if given, is the radius a
+        ball at pixel (u, v) would have (from the camera pose): circles off by more than 30 % are rejected."""
         p = self.p
         h, w = rgb.shape[:2]
         # search on the green channel alone (every dark pixel has a dark green); refine per region below
@@ -120,28 +145,31 @@ class BallDetector:
             if patch.flat[first] == 0:
                 continue
             seed = (x - x0 + first % patch.shape[1], y - y0 + first // patch.shape[1])
-            det = self._fit_candidate(roi, black, seed, x0, y0, (w, h), size)
+            r_exp = expected_radius(x + bw / 2, y + bh / 2) if expected_radius is not None else None
+            det = self._fit_candidate(roi, black, seed, x0, y0, (w, h), size, r_exp)
             if det is not None and (best is None or det.score > best.score):
                 best = det
         return best
 
     def _fit_candidate(self, roi: np.ndarray, black: np.ndarray, seed: tuple[int, int], x0: int, y0: int,
-                       image_size: tuple[int, int], patch_size: int) -> Detection | None:
+                       image_size: tuple[int, int], patch_size: int, r_exp: float | None) -> Detection | None:
         white = cv2.inRange(roi, (self.p.white_min_v,) * 3, (255, 255, 255))
         ball = cv2.morphologyEx(cv2.bitwise_or(white, black), cv2.MORPH_CLOSE, self._kernel)
-        det = self._fit_mask(ball.copy(), black, seed, x0, y0, image_size)
+        radius_range = None if r_exp is None else (0.7 * r_exp - 1.0, 1.3 * r_exp + 1.0)
+        det = self._fit_mask(roi, ball.copy(), black, seed, x0, y0, image_size, radius_range)
         if det is None or det.score < _CLEAN_FIT_SCORE:
             # A field line or an occluder on the outline: fit robustly (RANSAC) to the outline after an opening
             # with a disc about half the patch size, which cuts lines away (they are thinner than the ball).
             k = int(np.clip(patch_size // 2, 3, 15)) | 1
             opened = cv2.morphologyEx(ball, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
-            retry = self._fit_mask(opened, black, seed, x0, y0, image_size, robust=True)
+            retry = self._fit_mask(roi, opened, black, seed, x0, y0, image_size, radius_range, robust=True)
             if retry is not None and (det is None or retry.score > det.score):
                 det = retry
         return det
 
-    def _fit_mask(self, ball: np.ndarray, black: np.ndarray, seed: tuple[int, int], x0: int, y0: int,
-                  image_size: tuple[int, int], robust: bool = False) -> Detection | None:
+    def _fit_mask(self, roi: np.ndarray, ball: np.ndarray, black: np.ndarray, seed: tuple[int, int], x0: int,
+                  y0: int, image_size: tuple[int, int], radius_range: tuple[float, float] | None,
+                  robust: bool = False) -> Detection | None:
         """Fit the circle to the component of ``ball`` (modified) that holds the black seed pixel."""
         p = self.p
         if ball[seed[1], seed[0]] == 0:  # the seed is dark but not black (e.g. a shadowed robot part)
@@ -154,12 +182,13 @@ class BallDetector:
         pts = max(contours, key=len)[:, 0, :] + (x0, y0)
         w, h = image_size
         inside = (pts[:, 0] > 0) & (pts[:, 1] > 0) & (pts[:, 0] < w - 1) & (pts[:, 1] < h - 1)
-        outline = pts[inside].astype(np.float64)
+        outline = pts[inside]
+        outline = outline[_borders_carpet(roi, outline - (x0, y0))].astype(np.float64)
         outline = outline[:: max(1, len(outline) // _MAX_FIT_POINTS)]
         if len(outline) < p.min_outline_points:
             return None
         if robust:
-            inliers = outline[ransac_circle(outline, 1.5)]
+            inliers = outline[ransac_circle(outline, 1.5, radius_range)]
         else:
             cx, cy, r = fit_circle(outline)
             d = np.abs(np.hypot(outline[:, 0] - cx, outline[:, 1] - cy) - r)
@@ -170,6 +199,8 @@ class BallDetector:
         r += 0.5  # the contour runs along the outermost ball pixels: the edge lies half a pixel further out
         score = len(inliers) / len(outline)
         if not (p.min_radius <= r <= p.max_radius) or score < p.min_inlier_fraction:
+            return None
+        if radius_range is not None and not radius_range[0] <= r <= radius_range[1]:
             return None
         if not self._filled_like_a_ball(component, black, cx - x0, cy - y0, r):
             return None

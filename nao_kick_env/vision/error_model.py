@@ -61,13 +61,14 @@ class BinStats:
     std: tuple[float, float]  # radial, tangential [m]
 
 
-def bin_statistics(measurements: list[Measurement]) -> dict[tuple[int, int], BinStats]:
-    """Bias, spread and dropout of measurements, per bin with enough samples."""
+def bin_statistics(measurements: list[Measurement], by_bearing: bool = True) -> dict[tuple[int, int], BinStats]:
+    """Bias, spread and dropout of measurements, per bin with enough samples (per distance bin only, key
+    (i, 0), with ``by_bearing=False``)."""
     groups: dict[tuple[int, int], list[Measurement]] = {}
     for m in measurements:
         key = bin_index(m.distance, m.bearing_deg)
         if key is not None:
-            groups.setdefault(key, []).append(m)
+            groups.setdefault(key if by_bearing else (key[0], 0), []).append(m)
     stats = {}
     for key, group in groups.items():
         errors = np.array([e for m in group if (e := m.error_radial_tangential()) is not None])

@@ -20,7 +20,7 @@ from nao_kick_env.sim.simulator import NaoSim
 from nao_kick_env.vision.camera import CameraRig, CameraSpec, default_cameras
 from nao_kick_env.vision.detector import BallDetector
 from nao_kick_env.vision.error_model import VisionErrorModel
-from nao_kick_env.vision.projection import CameraPoseEstimator, ball_on_ground
+from nao_kick_env.vision.projection import CameraPoseEstimator, ball_on_ground, expected_radius_px
 from nao_kick_env.vision.tracker import BallEstimate, BallTracker
 
 BALL_OBS_MODES = ("oracle", "vision", "vision_model")
@@ -59,13 +59,18 @@ class RobotFrame:
 
 
 class OracleObserver:
+    """The true ball (scalar arithmetic: this runs every control cycle of every training step)."""
+
     def reset(self, sim: NaoSim, reading: SensorReading, frame: RobotFrame, rng: np.random.Generator) -> None:
         self.sim, self.frame = sim, frame
+        (self._c, _), (self._s, _) = frame.rotation.tolist()
+        self._ox, self._oy = frame.origin.tolist()
 
     def observe(self, reading: SensorReading) -> BallEstimate:
-        p, v = self.sim.ball_xy_and_velocity()
-        rot_t = self.frame.rotation.T
-        return BallEstimate(rot_t @ (p - self.frame.origin), rot_t @ v, True)
+        px, py, vx, vy = self.sim.ball_state_xy()
+        c, s = self._c, self._s
+        px, py = px - self._ox, py - self._oy
+        return BallEstimate((c * px + s * py, c * py - s * px), (c * vx + s * vy, c * vy - s * vx), True)
 
     def close(self) -> None:
         pass
@@ -149,11 +154,12 @@ class VisionObserver(_FrameObserver):
         self.pose.update(reading)
         camera = self.choose_camera()
         rgb = self.rig.render(self.sim.data, camera)
-        det = self.detector.detect(rgb)
+        spec, pose = self.cameras[camera], self.pose.camera_pose(camera)
+        det = self.detector.detect(rgb, lambda u, v: expected_radius_px(spec, pose, u, v))
         self.last_frame, self.last_detection = (camera, rgb), det
         if det is None:
             return None
-        return ball_on_ground(det, self.cameras[camera], self.pose.camera_pose(camera))
+        return ball_on_ground(det, spec, pose)
 
     def close(self) -> None:
         self.rig.close()

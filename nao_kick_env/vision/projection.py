@@ -80,6 +80,16 @@ class CameraPoseEstimator:
         return CameraPose(self.torso_rotation @ rot, self.torso_position + self.torso_rotation @ pos)
 
 
+def expected_radius_px(spec: CameraSpec, pose: CameraPose, u: float, v: float) -> float | None:
+    """Image radius [px] of a ball on the ground seen at pixel (u, v); ``None`` above the horizon."""
+    d = pose.rotation @ spec.ray(u, v)
+    height = pose.position[2] - nao.BALL_RADIUS
+    if d[2] >= -1e-3 or height <= 0:
+        return None
+    distance = height / -d[2]
+    return spec.focal_px * nao.BALL_RADIUS / max(distance, nao.BALL_RADIUS * 1.01)
+
+
 def ball_on_ground(det: Detection, spec: CameraSpec, pose: CameraPose) -> np.ndarray | None:
     """Ball centre (x, y) [m] in the robot frame from a detection; ``None`` if it cannot lie on the ground."""
     direction_cam, d_size = sphere_from_image(spec, det.u, det.v, det.radius, nao.BALL_RADIUS)

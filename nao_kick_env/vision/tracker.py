@@ -20,8 +20,8 @@ RESET_INNOVATION_M = 0.5  # a measurement this far from the estimate restarts th
 
 @dataclass(frozen=True)
 class BallEstimate:
-    position: np.ndarray  # (2,) [m] robot frame
-    velocity: np.ndarray  # (2,) [m/s]
+    position: np.ndarray | tuple[float, float]  # (2,) [m] robot frame
+    velocity: np.ndarray | tuple[float, float]  # (2,) [m/s]
     visible: bool
 
 
