@@ -50,4 +50,5 @@ def make_controller(name: str, env: NaoKickEnv) -> Controller:
 
 
 def _load_builtin() -> None:
-    import controllers.stand  # noqa: F401  (registers on import)
+    import controllers.stand
+    import controllers.wbosc_kick  # noqa: F401

@@ -17,7 +17,7 @@ from nao_kick_env.robot import mjcf
 from nao_kick_env.robot import nao_v5 as nao
 from nao_kick_env.robot.urdf import urdf_xml
 
-SCENES = ("scene", "scene_kick")
+SCENES = ("scene", "scene_kick", "scene_stand")
 MODEL_VERSION = "1.0.0"
 MODEL_DATE = _dt.date(2026, 12, 12)
 
@@ -72,6 +72,7 @@ and the table disagree.
 | `nao.xml` | the robot alone: 26 hinge joints + free joint, 25 `dcmotor` servos in LoLA order, sensors |
 | `scene.xml` | the robot on a plain floor, `home` keyframe |
 | `scene_kick.xml` | the robot on the SPL field (9 × 6 m, goals) with the SPL ball, `home` keyframe |
+| `scene_stand.xml` | the robot on a test stand (torso welded 0.5 m up), for servo identification and interface tests |
 | `nao.urdf` | the same kinematics and inertia for Pinocchio (root `torso`, add a free-flyer) |
 
 ## How the model was derived
@@ -142,6 +143,7 @@ def generated_files() -> dict[str, str]:
         "nao.xml": mjcf.robot_xml(),
         "scene.xml": mjcf.scene_xml(height),
         "scene_kick.xml": mjcf.scene_kick_xml(height),
+        "scene_stand.xml": mjcf.scene_stand_xml(height),
         "nao.urdf": urdf_xml(),
         "README.md": _readme(),
         "LICENSE": _LICENSE,

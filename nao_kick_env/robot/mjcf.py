@@ -33,6 +33,8 @@ ROBOT_ROOT = "torso"
 KICK_SCENE_ROBOT_XY = (-2.0, 0.0)
 # Ball rolling friction [m] (MuJoCo condim 6); tuned so a rolling ball decelerates ≈ 0.3 m/s² (test_ball).
 BALL_ROLLING_FRICTION = 0.0021
+# Contact damping ratio of the foam ball (MuJoCo solref): 0.3 gives a coefficient of restitution ≈ 0.5 (assumed).
+BALL_DAMPING_RATIO = 0.3
 
 
 @dataclass(frozen=True)
@@ -284,6 +286,26 @@ def scene_xml(standing_height: float) -> str:
 """
 
 
+STAND_HEIGHT = 0.5  # [m] torso height on the test stand
+
+
+def scene_stand_xml(standing_height: float) -> str:
+    """The robot on a test stand: torso welded in the air (``scene_stand.xml``), for servo identification and
+    interface experiments without contacts."""
+    qpos = home_robot_qpos(STAND_HEIGHT)
+    return f"""<mujoco model="nao test stand">
+  <include file="nao.xml"/>
+{_VISUAL}  <worldbody>
+    <light pos="0 0 3" dir="0 0 -1" directional="true" castshadow="false"/>
+    <geom name="{FLOOR_GEOM}" type="plane" size="2 2 0.05" contype="{_BIT_ENV}" conaffinity="{_BIT_ROBOT | _BIT_ENV}"/>
+  </worldbody>
+  <equality>
+    <weld name="stand" body1="{ROBOT_ROOT}" relpose="{_f(0, 0, -STAND_HEIGHT, 1, 0, 0, 0)}"/>
+  </equality>
+{_keyframe_xml(qpos, [])}</mujoco>
+"""
+
+
 def _field_lines_xml() -> str:
     """SPL field markings as thin, non-colliding boxes (world = field centre)."""
     hl, hw, lw = nao.FIELD_LENGTH / 2, nao.FIELD_WIDTH / 2, nao.LINE_WIDTH
@@ -354,7 +376,7 @@ def scene_kick_xml(standing_height: float) -> str:
       <freejoint name="ball"/>
       <geom name="{BALL_GEOM}" type="sphere" size="{nao.BALL_RADIUS:.10g}" mass="{nao.BALL_MASS:.10g}"
             material="ball" condim="6" priority="1" friction="0.7 0.005 {BALL_ROLLING_FRICTION:.10g}"
-            contype="{_BIT_ENV}" conaffinity="{_BIT_ROBOT | _BIT_ENV}" solref="0.005 1"/>
+            contype="{_BIT_ENV}" conaffinity="{_BIT_ROBOT | _BIT_ENV}" solref="0.005 {BALL_DAMPING_RATIO:.10g}"/>
     </body>
   </worldbody>
   <sensor>

@@ -1,0 +1,173 @@
+"""The WBOSC kick: state estimation → kick plan → prioritized tasks → torques → joint targets.
+
+Priorities (highest first): the support contact (constraint), balance, the kick-foot trajectory, the joint
+posture; ``balance_first=False`` swaps balance and the foot. Registered as ``wbosc-cp`` and ``wbosc-cmm``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from controllers.balance import BALANCE_CONTROLLERS
+from controllers.dynamics import NaoDynamics
+from controllers.estimation import StateEstimator
+from controllers.interfaces import BlackBoxInterface, IntegrationInterface, ServoGains
+from controllers.kick_planner import REPLAN_DISTANCE, KickPlan, KickTiming, choose_foot
+from controllers.registry import register_controller
+from controllers.tasks import FrameTask, PostureTask
+from controllers.wbosc import solve
+from nao_kick_env.action import LOWER, UPPER, targets_to_action
+from nao_kick_env.kick_env import NaoKickEnv
+from nao_kick_env.robot import nao_v5 as nao
+from nao_kick_env.robot.lola import LOLA_JOINTS
+
+SUPPORT_MARGIN = 0.015  # [m] the desired CoP stays this far inside the sole
+CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
+SUPPORT_COM_X = 0.035  # [m] CoM reference ahead of the support ankle on one leg (inside the sole)
+
+
+@dataclass(frozen=True)
+class WboscConfig:
+    balance: str = "cmm"  # "cp" (capture point) | "cmm" (centroidal momentum)
+    interface: str = "integration"  # "integration" | "blackbox"
+    balance_first: bool = True
+    timing: KickTiming = field(default_factory=KickTiming)
+    transfer: float = 1.3  # ball speed / foot speed at contact (calibrated by bench/kick_calibration.py)
+    kick_gains: tuple[float, float] = (400.0, 40.0)
+    posture_gains: tuple[float, float] = (60.0, 12.0)
+    oracle_state: bool = False  # debugging only: use MuJoCo's true state instead of the estimate
+
+    def __post_init__(self) -> None:
+        if self.balance not in BALANCE_CONTROLLERS:
+            raise ValueError(f"balance must be one of {sorted(BALANCE_CONTROLLERS)}, got {self.balance!r}")
+        if self.interface not in ("blackbox", "integration"):
+            raise ValueError(f"interface must be 'blackbox' or 'integration', got {self.interface!r}")
+
+
+def _sole_box(center: np.ndarray, side: float) -> tuple[np.ndarray, np.ndarray]:
+    cx = center[0] + nao.SOLE_CENTER_X
+    cy = center[1] + side * nao.SOLE_CENTER_Y_OUTBOARD
+    half = np.array(nao.SOLE_SIZE) / 2 - SUPPORT_MARGIN
+    return np.array((cx, cy)) - half, np.array((cx, cy)) + half
+
+
+class WboscKickController:
+    def __init__(self, env: NaoKickEnv, config: WboscConfig | None = None) -> None:
+        self.env, self.config = env, config or WboscConfig()
+        self.dyn = NaoDynamics()
+        self.estimator = StateEstimator(self.dyn, env.dt)
+        self.balance = BALANCE_CONTROLLERS[self.config.balance]()
+        gains = ServoGains.load()
+        self.interface = (BlackBoxInterface(gains) if self.config.interface == "blackbox"
+                          else IntegrationInterface(gains))
+        self.posture = PostureTask(self.dyn, *self.config.posture_gains)
+        self.posture.target = np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS])
+        self.kick_tasks = {side: FrameTask(f"kick_{side}", f"{side[0]}_sole", self.dyn, *self.config.kick_gains)
+                           for side in ("left", "right")}
+        self.soles = {"left": self.dyn.frame_id("l_sole"), "right": self.dyn.frame_id("r_sole")}
+        self.hips = {"left": self.dyn.frame_id("LThigh"), "right": self.dyn.frame_id("RThigh")}
+        self._slices = {k: slice(*v) for k, v in env.observation_structure.items()}
+        n = env.action_space.shape[0]
+        self._stiffness_action = np.ones(n - len(LOLA_JOINTS)) if env.control_stiffness else None
+
+    # ------------------------------------------------------------------ API
+    def reset(self, obs: np.ndarray, info: dict) -> None:
+        o = self._parse(obs)
+        self.estimator.reset(o["joint_position"], o["torso_angles"])
+        self.interface.reset()
+        self.dyn.update(self.estimator.q, self.estimator.v)
+        self._feet_start = {s: self.dyn.frame_pose(f).translation.copy() for s, f in self.soles.items()}
+        self.com_height = float(self.dyn.com[2])
+        self.plan = self._make_plan(o)
+        self.last_solution = None
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        o = self._parse(obs)
+        t = float(o["time"][0])
+        plan = self.plan
+        kick, support = plan.foot, ("right" if plan.foot == "left" else "left")
+        single = plan.single_support(t)
+        self.estimator.set_support(0 if support == "left" else 1)
+        q, v = self._state(o)
+        self.dyn.update(q, v)
+        if t < plan.t_retracted and o["ball_visible"][0] > 0 and \
+                np.hypot(*(o["ball_position"] - plan.ball_xy)) > REPLAN_DISTANCE:
+            self.plan = plan = self._make_plan(o, keep_foot=True)
+        middle = 0.5 * (self._feet_start["left"][:2] + self._feet_start["right"][:2])
+        support_center = self._feet_start[support][:2] + np.array((SUPPORT_COM_X, 0.0))
+        reference = plan.com_reference(t, support_center, middle)
+        com_height = self.com_height - CROUCH * plan.support_weight(t)
+        side = 1.0 if support == "left" else -1.0
+        if single:
+            polygon = _sole_box(self._feet_start[support], side)
+            contacts = [self.soles[support]]
+        else:
+            lo_l, hi_l = _sole_box(self._feet_start["left"], 1.0)
+            lo_r, hi_r = _sole_box(self._feet_start["right"], -1.0)
+            polygon = (np.minimum(lo_l, lo_r), np.maximum(hi_l, hi_r))
+            contacts = [self.soles["left"], self.soles["right"]]
+        balance = self.balance.update(self.dyn, reference, com_height, polygon)
+        tasks = [balance]
+        if single:
+            pos, vel, acc, yaw, yaw_rate = plan.foot_reference(t)
+            task = self.kick_tasks[kick]
+            task.set_target(pos, pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.concatenate((vel, (0.0, 0.0, yaw_rate))),
+                            np.concatenate((acc, np.zeros(3))))
+            tasks = [balance, task] if self.config.balance_first else [task, balance]
+        tasks.append(self.posture)
+        sol = solve(self.dyn, contacts, tasks)
+        self.last_solution = sol
+        act = self.dyn.lola_v
+        targets = self.interface.targets(o["joint_position"], v[act], sol.torque, sol.qdd[act], self.env.dt)
+        action = targets_to_action(np.clip(targets, LOWER, UPPER)).astype(np.float32)
+        if self._stiffness_action is not None:
+            action = np.concatenate((action, self._stiffness_action.astype(np.float32)))
+        return action
+
+    # ------------------------------------------------------------- helpers
+    def _parse(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        return {k: np.asarray(obs[s], dtype=np.float64) for k, s in self._slices.items()}
+
+    def _state(self, o: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        if not self.config.oracle_state:
+            return self.estimator.update(o["joint_position"], o["gyroscope"], o["torso_angles"])
+        sim = self.env.sim
+        rot = self.env._robot_rot
+        R3 = np.eye(3)
+        R3[:2, :2] = rot
+        torso_rot = R3.T @ sim.torso_rotation()
+        pos = R3.T @ (sim.torso_position() - np.array((*self.env._robot_origin, 0.0)))
+        q = self.dyn.configuration(pos, torso_rot, sim.joint_positions())
+        qvel = sim.data.qvel
+        v = np.zeros(self.dyn.nv)
+        v[:3] = sim.torso_rotation().T @ qvel[:3]
+        v[3:6] = qvel[3:6]
+        dof = [sim.model.joint(n).dofadr[0] for n in LOLA_JOINTS]
+        v[self.dyn.lola_v] = qvel[dof]
+        for _, v_child, _, v_parent in self.dyn.coupled:
+            v[v_child] = v[v_parent]
+        return q, v
+
+    def _make_plan(self, o: dict[str, np.ndarray], keep_foot: bool = False) -> KickPlan:
+        ball = o["ball_position"].copy()
+        cos_d, sin_d, distance = o["command"]
+        foot = self.plan.foot if keep_foot else choose_foot(ball)
+        hip = self.dyn.frame_pose(self.hips[foot]).translation.copy()
+        hip[0] += SUPPORT_COM_X - self.dyn.com[0]  # where the hip will be on one leg (CoM moved, crouched)
+        hip[2] -= CROUCH
+        return KickPlan(foot, self._feet_start[foot], ball, math.atan2(sin_d, cos_d), float(distance), hip,
+                        self.config.timing, self.config.transfer)
+
+
+@register_controller("wbosc-cmm", "WBOSC kick, centroidal-momentum balance, integration interface")
+def make_wbosc_cmm(env: NaoKickEnv) -> WboscKickController:
+    return WboscKickController(env, WboscConfig(balance="cmm"))
+
+
+@register_controller("wbosc-cp", "WBOSC kick, capture-point balance, integration interface")
+def make_wbosc_cp(env: NaoKickEnv) -> WboscKickController:
+    return WboscKickController(env, WboscConfig(balance="cp"))

@@ -1,0 +1,170 @@
+"""The WBOSC machinery: Jacobians, drifts, priority invariants, the support constraint, balance quantities,
+servo identification and the interfaces."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from controllers.balance import capture_point
+from controllers.dynamics import NaoDynamics
+from controllers.interfaces import ServoGains, identify_servo_gains
+from controllers.tasks import ComTask, FrameTask, MomentumTask, PostureTask, TaskError
+from controllers.wbosc import solve, support_jacobian
+from nao_kick_env.robot import nao_v5 as nao
+from nao_kick_env.robot.lola import LOLA_JOINTS
+from nao_kick_env.sim.servo import GAINPRM_KD, GAINPRM_KP
+
+
+@pytest.fixture(scope="module")
+def dyn():
+    return NaoDynamics()
+
+
+def _random_state(dyn, rng):
+    home = np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS])
+    lola = home + rng.uniform(-0.3, 0.3, len(home))
+    rot = pin.rpy.rpyToMatrix(*rng.uniform(-0.2, 0.2, 3))
+    q = dyn.configuration(rng.uniform(-0.1, 0.1, 3) + np.array((0, 0, 0.3)), rot, lola)
+    v = rng.normal(0, 0.5, dyn.nv)
+    for _, v_child, _, v_parent in dyn.coupled:
+        v[v_child] = v[v_parent]
+    return q, v
+
+
+def _tasks(dyn):
+    com = ComTask(kp=50.0, kd=10.0)
+    com.target = dyn.com + np.array((0.01, -0.02, 0.0))
+    kick = FrameTask("kick", "r_sole", dyn)
+    pose = dyn.frame_pose(kick.frame_id)
+    kick.set_target(pose.translation + np.array((0.05, 0.0, 0.03)), pose.rotation)
+    return [com, kick, PostureTask(dyn)]
+
+
+def test_task_jacobians_match_finite_differences(dyn):
+    rng = np.random.default_rng(3)
+    eps = 1e-6
+    for _ in range(5):
+        q, v = _random_state(dyn, rng)
+        dyn.update(q, v)
+        tasks = [FrameTask("f", "r_sole", dyn), FrameTask("c", "CameraTop_frame", dyn), ComTask()]
+        for task in tasks:
+            J = task.compute_jacobian(dyn).copy()
+            numeric = np.zeros_like(J)
+            if isinstance(task, FrameTask):
+                p0 = dyn.frame_pose(task.frame_id).copy()
+            else:
+                c0 = dyn.com.copy()
+            for i in range(dyn.nv):
+                dq = np.zeros(dyn.nv)
+                dq[i] = eps
+                dyn.update(pin.integrate(dyn.model, q, dq), v)
+                if isinstance(task, FrameTask):
+                    p1 = dyn.frame_pose(task.frame_id)
+                    numeric[:3, i] = (p1.translation - p0.translation) / eps
+                    numeric[3:, i] = pin.log3(p1.rotation @ p0.rotation.T) / eps
+                else:
+                    numeric[:, i] = (dyn.com - c0) / eps
+            dyn.update(q, v)
+            np.testing.assert_allclose(J, numeric, atol=2e-5, err_msg=task.name)
+
+
+def test_drift_terms_match_finite_differences(dyn):
+    rng = np.random.default_rng(4)
+    h = 1e-6
+    for _ in range(5):
+        q, v = _random_state(dyn, rng)
+        dyn.update(q, v)
+        fid = dyn.frame_id("r_sole")
+        J0, drift = dyn.frame_jacobian(fid).copy(), dyn.frame_drift(fid).copy()
+        com_drift, Jc0 = dyn.com_drift.copy(), dyn.Jcom.copy()
+        dyn.update(pin.integrate(dyn.model, q, v * h), v)  # along the motion with q̈ = 0 (constant v)
+        np.testing.assert_allclose(drift[:3], (dyn.frame_jacobian(fid)[:3] - J0[:3]) @ v / h, atol=1e-4)
+        np.testing.assert_allclose(com_drift, (dyn.Jcom - Jc0) @ v / h, atol=1e-4)
+
+
+def test_momentum_matrix_gives_pinocchio_centroidal_momentum(dyn):
+    rng = np.random.default_rng(5)
+    data = dyn.model.createData()
+    for _ in range(10):
+        q, v = _random_state(dyn, rng)
+        dyn.update(q, v)
+        h = pin.computeCentroidalMomentum(dyn.model, data, q, v).vector
+        np.testing.assert_allclose(MomentumTask().compute_jacobian(dyn) @ v, h, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("contacts", [("l_sole",), ("l_sole", "r_sole")])
+def test_priorities_are_strict_and_the_support_does_not_move(dyn, contacts):
+    rng = np.random.default_rng(6)
+    frames = [dyn.frame_id(c) for c in contacts]
+    for _ in range(10):
+        q, v = _random_state(dyn, rng)
+        dyn.update(q, v)
+        tasks = _tasks(dyn)
+        if len(frames) == 2:
+            tasks = [tasks[0], tasks[2]]  # the kick foot is a support here
+        for order in (tasks, [tasks[1], tasks[0], *tasks[2:]] if len(tasks) == 3 else tasks):
+            sol = solve(dyn, frames, order)
+            Js, Js_drift = support_jacobian(dyn, frames)
+            assert np.linalg.norm(Js @ sol.qdd + Js_drift) <= 1e-8 * max(1.0, np.linalg.norm(sol.qdd))
+            for hi in range(len(order)):
+                J = order[hi].compute_jacobian(dyn)
+                scale = max(np.linalg.norm(J @ sol.qdd), 1e-9)
+                for lo in range(hi + 1, len(order)):
+                    leak = np.linalg.norm(J @ sol.P @ sol.task_torques[lo])
+                    assert leak <= 1e-8 * scale, f"{order[lo].name} accelerates {order[hi].name}"
+            top = order[0]
+            J = top.compute_jacobian(dyn)
+            np.testing.assert_allclose(J @ sol.qdd + top.compute_drift(dyn), top.desired_acceleration(dyn, J),
+                                       rtol=1e-5, atol=1e-6)  # exact up to the 1e-10 relative regularization
+
+
+def test_static_wbosc_torque_is_gravity_compensation(dyn):
+    """Hanging from the torso with no task motion, the torques are the joint gravity torques."""
+    q, _ = _random_state(dyn, np.random.default_rng(7))
+    v = np.zeros(dyn.nv)
+    dyn.update(q, v)
+    posture = PostureTask(dyn, kp=0.0, kd=0.0)
+    sol = solve(dyn, [dyn.frame_id("torso")], [posture])
+    gravity = pin.computeGeneralizedGravity(dyn.model, dyn.model.createData(), q)
+    expected = gravity[dyn.lola_v].copy()
+    for _, v_child, _, v_parent in dyn.coupled:  # one motor drives both hip yaw-pitch joints
+        expected[list(dyn.lola_v).index(v_parent)] += gravity[v_child]
+    np.testing.assert_allclose(sol.torque, expected, atol=1e-6)
+
+
+def test_capture_point_of_a_robot_standing_still_is_the_com_projection(dyn):
+    q = dyn.configuration(np.array((0.0, 0.0, 0.31)), np.eye(3), np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS]))
+    dyn.update(q, np.zeros(dyn.nv))
+    np.testing.assert_allclose(capture_point(dyn.com, dyn.com_velocity), dyn.com[:2], atol=1e-12)
+    moving = capture_point(dyn.com, np.array((0.1, 0.0, 0.0)))
+    assert moving[0] > dyn.com[0]
+
+
+def test_task_gains_are_validated(dyn):
+    with pytest.raises(TaskError, match="gains must be ≥ 0"):
+        ComTask(kp=-1.0)
+
+
+def test_servo_identification_recovers_the_servo_gains():
+    from nao_kick_env.robot.assets import load_mj_model
+
+    model = load_mj_model("scene")
+    gains = identify_servo_gains()
+    np.testing.assert_allclose(gains.K, model.actuator_gainprm[:, GAINPRM_KP], rtol=0.01)
+    np.testing.assert_allclose(gains.D, model.actuator_gainprm[:, GAINPRM_KD], rtol=0.02)
+    shipped = ServoGains.load()
+    np.testing.assert_allclose(shipped.K, gains.K, rtol=1e-6)
+
+
+def test_integration_interface_tracks_a_sinusoid_without_growing():
+    """The seed report's Fig. 3 experiment (shortened): the integration interface holds the amplitude and
+    tracks better than the black box, whose error the seed report also saw accumulate."""
+    from bench.interface_tracking import track
+
+    integration, blackbox = track("integration", duration_s=12.0), track("blackbox", duration_s=12.0)
+    for joint, row in integration.items():
+        assert 0.9 <= row["amplitude_growth"] <= 1.1, (joint, row)
+        assert row["rms_error_rad"] < 0.1, (joint, row)
+        assert row["rms_error_rad"] < blackbox[joint]["rms_error_rad"]
