@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 	touch $@
 
 demo: $(STAMP)
-	$(VENV)/bin/nao-kick eval --controller stand --episodes 10 --workers 2 --json out/eval.json
+	$(VENV)/bin/nao-kick eval --controller wbosc-cmm --episodes 10 --workers 2 --json out/eval.json
 
 test: $(STAMP)
 	$(PY) -m pytest -q
@@ -32,6 +32,9 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/nao-kick bench env --json out/bench_env.json
 	$(VENV)/bin/nao-kick bench timestep --json out/bench_timestep.json
+	$(VENV)/bin/nao-kick bench vision --json out/bench_vision.json
+	$(VENV)/bin/nao-kick bench interfaces --json out/bench_interfaces.json
+	$(VENV)/bin/nao-kick bench wbosc --json out/bench_wbosc.json
 
 model: $(STAMP)
 	$(VENV)/bin/nao-kick model

@@ -6,6 +6,8 @@
     nao-kick bench vision --json vision.json
     nao-kick vision --episodes 1 --out DIR    # annotated frames + video
     nao-kick vision fit-model                 # refit models/vision/vision_model.json
+    nao-kick bench wbosc | interfaces
+    nao-kick identify-servos  # refit models/wbosc/servo_gains.json
     nao-kick model            # regenerate models/nao from the parameter table
 """
 
@@ -58,6 +60,20 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(f"physics_only_steps_per_s  {out['physics_only_steps_per_s']:.0f}")
         print(f"ratio                     {out['ratio']:.3f}  (timing {out['timing']}, "
               f"physics {1 / out['physics_dt_s']:.0f} Hz, control {1 / out['control_dt_s']:.1f} Hz)")
+    elif args.name == "wbosc":
+        from bench.wbosc import run
+
+        out = run()
+        for key, value in out.items():
+            print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
+    elif args.name == "interfaces":
+        from bench.interface_tracking import run
+
+        out = run()
+        for name, rows in out["results"].items():
+            for joint, row in rows.items():
+                print(f"{name:12s} {joint:15s} rms {row['rms_error_rad']:.4f} rad  "
+                      f"amplitude growth {row['amplitude_growth']:.3f}")
     elif args.name == "vision":
         from bench.vision import run
 
@@ -104,6 +120,16 @@ def _cmd_vision(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from controllers.interfaces import default_gains_path, identify_servo_gains
+
+    gains = identify_servo_gains()
+    path = args.out or default_gains_path()
+    gains.save(path)
+    print(f"wrote {path}")
+    return 0
+
+
 def _cmd_model(args: argparse.Namespace) -> int:
     from nao_kick_env.robot.assets import write_model_folder
 
@@ -130,7 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.set_defaults(func=_cmd_eval)
 
     be = sub.add_parser("bench", help="run a benchmark (prints figures, optional JSON)")
-    be.add_argument("name", choices=("env", "timestep", "vision"))
+    be.add_argument("name", choices=("env", "timestep", "vision", "wbosc", "interfaces"))
     be.add_argument("--steps", type=int, default=2000, help="env: control steps per round")
     be.add_argument("--repeats", type=int, default=3, help="env: rounds (best is reported)")
     be.add_argument("--timing", default="v5", help="env: timing preset")
@@ -148,6 +174,10 @@ def build_parser() -> argparse.ArgumentParser:
     vi.add_argument("--samples", type=int, default=3000, help="fit-model: frames measured")
     vi.add_argument("--out", type=Path, default=None, help="view: output folder; fit-model: model file")
     vi.set_defaults(func=_cmd_vision)
+
+    ide = sub.add_parser("identify-servos", help="identify the servo gains K, D for the black-box interface")
+    ide.add_argument("--out", type=Path, default=None, help="output file (default: models/wbosc/servo_gains.json)")
+    ide.set_defaults(func=_cmd_identify)
 
     mo = sub.add_parser("model", help="regenerate the NAO model folder from the parameter table")
     mo.add_argument("--out", type=Path, default=None, help="output folder (default: the shipped models/nao)")

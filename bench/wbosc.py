@@ -1,0 +1,55 @@
+"""``nao-kick bench wbosc``: cost of one WBOSC control step in single support, the Pinocchio floor of the
+same run, and env steps/s with the WBOSC in the loop.
+
+The WBOSC step is the controller's whole ``act``: state estimation, dynamics update, kick plan, balance +
+kick-foot + posture tasks, the prioritized solve and the τ → q_des interface. The dynamics floor is the
+Pinocchio calls alone (all terms, Cholesky, M⁻¹, centroidal momentum rate) at the same states.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from controllers.wbosc_kick import WboscConfig, WboscKickController
+from nao_kick_env.kick_env import NaoKickEnv
+from nao_kick_env.scenario import KickTask
+
+
+def run(episodes: int = 3, balance: str = "cmm", interface: str = "integration") -> dict:
+    env = NaoKickEnv(noise="nominal", episode_duration_s=3.0)
+    ctrl = WboscKickController(env, WboscConfig(balance=balance, interface=interface))
+    step_us, floor_us = [], []
+    steps, loop_time = 0, 0.0
+    dyn = ctrl.dyn
+    zero = np.zeros(dyn.nv)
+    for ep in range(episodes):
+        obs, info = env.reset(seed=ep, options={"task": KickTask("right", np.array((0.27, -0.055)), 0.0, 1.0)})
+        ctrl.reset(obs, info)
+        while True:
+            t0 = time.perf_counter()
+            action = ctrl.act(obs)
+            t1 = time.perf_counter()
+            obs, _, terminated, truncated, _ = env.step(action)
+            t2 = time.perf_counter()
+            steps += 1
+            loop_time += t2 - t0
+            if ctrl.plan.single_support(env.sim.time - env.dt):
+                step_us.append((t1 - t0) * 1e6)
+                q, v = dyn.q.copy(), dyn.v.copy()
+                f0 = time.perf_counter()
+                pin.computeAllTerms(dyn.model, dyn.data, q, v)
+                pin.cholesky.decompose(dyn.model, dyn.data)
+                pin.cholesky.computeMinv(dyn.model, dyn.data)
+                pin.computeCentroidalMomentumTimeVariation(dyn.model, dyn.data, q, v, zero)
+                pin.updateFramePlacements(dyn.model, dyn.data)
+                floor_us.append((time.perf_counter() - f0) * 1e6)
+            if terminated or truncated:
+                break
+    env.close()
+    return {"benchmark": "wbosc", "balance": balance, "interface": interface, "episodes": episodes,
+            "single_support_steps": len(step_us),
+            "wbosc_step_us_median": float(np.median(step_us)), "wbosc_step_us_p99": float(np.percentile(step_us, 99)),
+            "dynamics_floor_us": float(np.median(floor_us)), "env_steps_per_s_with_wbosc": steps / loop_time}
