@@ -71,6 +71,24 @@ class FrameTask(Task):
         return dyn.frame_drift(self.frame_id)
 
 
+class OrientationTask(Task):
+    """Orientation of a frame (rotation vector [rad], world axes), e.g. the torso kept upright."""
+
+    def __init__(self, name: str, frame: str, dyn: NaoDynamics, kp: float = 200.0, kd: float = 30.0) -> None:
+        super().__init__(name, 3, kp, kd)
+        self.frame_id = dyn.frame_id(frame)
+        self.target = np.eye(3)
+
+    def compute_error(self, dyn: NaoDynamics) -> np.ndarray:
+        return pin.log3(self.target @ dyn.frame_pose(self.frame_id).rotation.T)
+
+    def compute_jacobian(self, dyn: NaoDynamics) -> np.ndarray:
+        return dyn.frame_jacobian(self.frame_id)[3:]
+
+    def compute_drift(self, dyn: NaoDynamics) -> np.ndarray:
+        return dyn.frame_drift(self.frame_id)[3:]
+
+
 class ComTask(Task):
     """Centre of mass position [m] (world), all three axes or a subset (``axes``)."""
 

@@ -1,7 +1,8 @@
 """The WBOSC kick: state estimation → kick plan → prioritized tasks → torques → joint targets.
 
-Priorities (highest first): the support contact (constraint), balance, the kick-foot trajectory, the joint
-posture; ``balance_first=False`` swaps balance and the foot. Registered as ``wbosc-cp`` and ``wbosc-cmm``.
+Priorities (highest first): the support contact (constraint), balance, the torso upright, the kick-foot
+trajectory, the joint posture; ``balance_first=False`` puts the foot above balance. Registered as
+``wbosc-cp`` and ``wbosc-cmm``.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from controllers.estimation import StateEstimator
 from controllers.interfaces import BlackBoxInterface, IntegrationInterface, ServoGains
 from controllers.kick_planner import REPLAN_DISTANCE, KickPlan, KickTiming, choose_foot
 from controllers.registry import register_controller
-from controllers.tasks import FrameTask, PostureTask
+from controllers.tasks import FrameTask, OrientationTask, PostureTask
 from controllers.wbosc import solve
 from nao_kick_env.action import LOWER, UPPER, targets_to_action
 from nao_kick_env.kick_env import NaoKickEnv
@@ -39,6 +40,9 @@ class WboscConfig:
     transfer: float = 1.3  # ball speed / foot speed at contact (calibrated by bench/kick_calibration.py)
     kick_gains: tuple[float, float] = (400.0, 40.0)
     posture_gains: tuple[float, float] = (60.0, 12.0)
+    torso_gains: tuple[float, float] | None = None  # e.g. (20, 6): a torso-upright task (off: it destabilized)
+    torso_below_kick: bool = False  # the torso-upright task below the kick foot (else right below balance)
+    interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
     oracle_state: bool = False  # debugging only: use MuJoCo's true state instead of the estimate
 
     def __post_init__(self) -> None:
@@ -63,7 +67,9 @@ class WboscKickController:
         self.balance = BALANCE_CONTROLLERS[self.config.balance]()
         gains = ServoGains.load()
         self.interface = (BlackBoxInterface(gains) if self.config.interface == "blackbox"
-                          else IntegrationInterface(gains))
+                          else IntegrationInterface(gains, **self.config.interface_options))
+        self.torso = (OrientationTask("torso", "torso", self.dyn, *self.config.torso_gains)
+                      if self.config.torso_gains is not None else None)
         self.posture = PostureTask(self.dyn, *self.config.posture_gains)
         self.posture.target = np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS])
         self.kick_tasks = {side: FrameTask(f"kick_{side}", f"{side[0]}_sole", self.dyn, *self.config.kick_gains)
@@ -111,13 +117,20 @@ class WboscKickController:
             polygon = (np.minimum(lo_l, lo_r), np.maximum(hi_l, hi_r))
             contacts = [self.soles["left"], self.soles["right"]]
         balance = self.balance.update(self.dyn, reference, com_height, polygon)
-        tasks = [balance]
+        if self.torso is not None:  # upright: roll and pitch to zero, the yaw left as it is
+            rot = self.dyn.frame_pose(self.torso.frame_id).rotation
+            self.torso.target = pin.rpy.rpyToMatrix(0.0, 0.0, math.atan2(rot[1, 0], rot[0, 0]))
+        upper = [balance] if self.torso is None else [balance, self.torso]
+        tasks = list(upper)
         if single:
             pos, vel, acc, yaw, yaw_rate = plan.foot_reference(t)
             task = self.kick_tasks[kick]
             task.set_target(pos, pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.concatenate((vel, (0.0, 0.0, yaw_rate))),
                             np.concatenate((acc, np.zeros(3))))
-            tasks = [balance, task] if self.config.balance_first else [task, balance]
+            if self.torso is not None and self.config.torso_below_kick:
+                tasks = [balance, task, self.torso] if self.config.balance_first else [task, balance, self.torso]
+            else:
+                tasks = [*upper, task] if self.config.balance_first else [task, *upper]
         tasks.append(self.posture)
         sol = solve(self.dyn, contacts, tasks)
         self.last_solution = sol
