@@ -10,7 +10,7 @@ import pytest
 from controllers.balance import capture_point
 from controllers.dynamics import NaoDynamics
 from controllers.interfaces import ServoGains, identify_servo_gains
-from controllers.tasks import ComTask, FrameTask, MomentumTask, PostureTask, TaskError
+from controllers.tasks import ComTask, FrameTask, MomentumTask, OrientationTask, PostureTask, TaskError
 from controllers.wbosc import solve, support_jacobian
 from nao_kick_env.robot import nao_v5 as nao
 from nao_kick_env.robot.lola import LOLA_JOINTS
@@ -48,11 +48,12 @@ def test_task_jacobians_match_finite_differences(dyn):
     for _ in range(5):
         q, v = _random_state(dyn, rng)
         dyn.update(q, v)
-        tasks = [FrameTask("f", "r_sole", dyn), FrameTask("c", "CameraTop_frame", dyn), ComTask()]
+        tasks = [FrameTask("f", "r_sole", dyn), FrameTask("c", "CameraTop_frame", dyn), ComTask(),
+                 OrientationTask("o", "torso", dyn)]
         for task in tasks:
             J = task.compute_jacobian(dyn).copy()
             numeric = np.zeros_like(J)
-            if isinstance(task, FrameTask):
+            if isinstance(task, (FrameTask, OrientationTask)):
                 p0 = dyn.frame_pose(task.frame_id).copy()
             else:
                 c0 = dyn.com.copy()
@@ -64,6 +65,8 @@ def test_task_jacobians_match_finite_differences(dyn):
                     p1 = dyn.frame_pose(task.frame_id)
                     numeric[:3, i] = (p1.translation - p0.translation) / eps
                     numeric[3:, i] = pin.log3(p1.rotation @ p0.rotation.T) / eps
+                elif isinstance(task, OrientationTask):
+                    numeric[:, i] = pin.log3(dyn.frame_pose(task.frame_id).rotation @ p0.rotation.T) / eps
                 else:
                     numeric[:, i] = (dyn.com - c0) / eps
             dyn.update(q, v)
