@@ -56,20 +56,25 @@ class CapturePointBalance:
 
 
 class CentroidalMomentumBalance:
+    """``k_angular=None`` regulates the linear momentum only: a kicking leg's swing then need not be matched
+    by a counter-rotating torso (which a strict angular-momentum task forces), and a torso-upright task below
+    balance keeps the body straight."""
+
     name = "centroidal_momentum"
 
-    def __init__(self, kp: float = 60.0, kd: float = 15.0, k_angular: float = 2.0) -> None:
+    def __init__(self, kp: float = 60.0, kd: float = 15.0, k_angular: float | None = 2.0) -> None:
         self.kp, self.kd, self.k_angular = kp, kd, k_angular
-        self.task = MomentumTask("balance")
+        self.task = MomentumTask("balance", rows=(0, 1, 2) if k_angular is None else tuple(range(6)))
 
     def update(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
                polygon: tuple[np.ndarray, np.ndarray]) -> Task:
         c, cd = dyn.com, dyn.com_velocity
         ref = np.array((*clip_to_polygon(reference_xy, *polygon), com_height))
-        rate = np.empty(6)
-        rate[:3] = dyn.mass * (self.kp * (ref - c) - self.kd * cd)
-        rate[3:] = -self.k_angular * dyn.hg[3:]
-        self.task.acceleration_ref = rate
+        linear = dyn.mass * (self.kp * (ref - c) - self.kd * cd)
+        if self.k_angular is None:
+            self.task.acceleration_ref = linear
+        else:
+            self.task.acceleration_ref = np.concatenate((linear, -self.k_angular * dyn.hg[3:]))
         return self.task
 
 

@@ -109,22 +109,24 @@ class ComTask(Task):
 
 
 class MomentumTask(Task):
-    """Centroidal momentum rate (linear [N], angular [N·m]) via the centroidal momentum matrix A_G (h = A_G v).
+    """Centroidal momentum rate (linear [N], angular [N·m]) via the centroidal momentum matrix A_G (h = A_G v);
+    ``rows`` selects components (0–2 linear, 3–5 angular).
 
     The balance controller sets the desired rate directly (``acceleration_ref``); kp acts on nothing, kd
     damps the momentum toward ``velocity_ref`` (the momentum reference)."""
 
-    def __init__(self, name: str = "momentum", kd: float = 0.0) -> None:
-        super().__init__(name, 6, 0.0, kd)
+    def __init__(self, name: str = "momentum", kd: float = 0.0, rows: tuple[int, ...] = tuple(range(6))) -> None:
+        super().__init__(name, len(rows), 0.0, kd)
+        self.rows = list(rows)
 
     def compute_error(self, dyn: NaoDynamics) -> np.ndarray:
-        return np.zeros(6)
+        return np.zeros(self.dim)
 
     def compute_jacobian(self, dyn: NaoDynamics) -> np.ndarray:
-        return dyn.Ag
+        return dyn.Ag[self.rows]
 
     def compute_drift(self, dyn: NaoDynamics) -> np.ndarray:
-        return dyn.hg_drift
+        return dyn.hg_drift[self.rows]
 
 
 class PostureTask(Task):
