@@ -18,7 +18,7 @@ from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.scenario import KickTask
 
 
-def run(episodes: int = 3, balance: str = "cmm", interface: str = "integration") -> dict:
+def run(episodes: int = 3, balance: str = "cmm", interface: str = "blackbox") -> dict:
     env = NaoKickEnv(noise="nominal", episode_duration_s=3.0)
     ctrl = WboscKickController(env, WboscConfig(balance=balance, interface=interface))
     step_us, floor_us = [], []

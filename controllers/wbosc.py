@@ -59,7 +59,11 @@ def solve(dyn: NaoDynamics, contact_frames: list[int], tasks: list[Task]) -> Wbo
     A_inv = dyn.M_inv
     Js, Js_drift = support_jacobian(dyn, contact_frames)
     AJt = A_inv @ Js.T
-    lam_s = np.linalg.inv(Js @ AJt)
+    support_inertia = Js @ AJt
+    try:
+        lam_s = np.linalg.inv(support_inertia)
+    except np.linalg.LinAlgError:  # a singular support (a stretched leg): damped, approximately consistent
+        lam_s = np.linalg.inv(support_inertia + (1e-9 * np.trace(support_inertia)) * np.eye(len(Js)))
     Abar = AJt @ lam_s  # dynamically consistent inverse of J_s
     Ainv_NsT = A_inv - Abar @ AJt.T  # A⁻¹ N_sᵀ = A⁻¹ − A⁻¹ J_sᵀ Λ_s J_s A⁻¹
     act = dyn.lola_v

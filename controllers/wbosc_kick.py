@@ -34,7 +34,7 @@ SUPPORT_COM_X = 0.035  # [m] CoM reference ahead of the support ankle on one leg
 @dataclass(frozen=True)
 class WboscConfig:
     balance: str = "cmm"  # "cp" (capture point) | "cmm" (centroidal momentum)
-    interface: str = "integration"  # "integration" | "blackbox"
+    interface: str = "blackbox"  # "blackbox" | "integration"
     balance_first: bool = True
     timing: KickTiming = field(default_factory=KickTiming)
     transfer: float = 1.3  # ball speed / foot speed at contact (calibrated by bench/kick_calibration.py)
@@ -43,6 +43,7 @@ class WboscConfig:
     torso_gains: tuple[float, float] | None = None  # e.g. (20, 6): a torso-upright task (off: it destabilized)
     torso_below_kick: bool = False  # the torso-upright task below the kick foot (else right below balance)
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
+    predict_state: bool = True  # run the WBOSC on the state predicted for when the command takes effect
     oracle_state: bool = False  # debugging only: use MuJoCo's true state instead of the estimate
 
     def __post_init__(self) -> None:
@@ -90,6 +91,7 @@ class WboscKickController:
         self.com_height = float(self.dyn.com[2])
         self.plan = self._make_plan(o)
         self.last_solution = None
+        self.failures = 0  # control cycles whose solve broke down
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         o = self._parse(obs)
@@ -99,6 +101,15 @@ class WboscKickController:
         single = plan.single_support(t)
         self.estimator.set_support(0 if support == "left" else 1)
         q, v = self._state(o)
+        delay = self.env.timing.command_delay * self.env.dt
+        if (self.config.predict_state and self.last_solution is not None and delay > 0
+                and np.isfinite(self.last_solution.qdd).all()):
+            # the command acts after the delay: predict the state there with the previous command's q̈
+            qdd = self.last_solution.qdd
+            q = pin.integrate(self.dyn.model, q, v * delay + 0.5 * qdd * delay * delay)
+            v = v + qdd * delay
+            o = dict(o)
+            o["joint_position"] = q[self.dyn.lola_q]
         self.dyn.update(q, v)
         if t < plan.t_retracted and o["ball_visible"][0] > 0 and \
                 np.hypot(*(o["ball_position"] - plan.ball_xy)) > REPLAN_DISTANCE:
@@ -132,10 +143,21 @@ class WboscKickController:
             else:
                 tasks = [*upper, task] if self.config.balance_first else [task, *upper]
         tasks.append(self.posture)
-        sol = solve(self.dyn, contacts, tasks)
-        self.last_solution = sol
+        try:
+            sol = solve(self.dyn, contacts, tasks)
+        except np.linalg.LinAlgError:
+            sol = None
         act = self.dyn.lola_v
+        if sol is None or not np.isfinite(sol.torque).all():
+            # the estimate or the solve broke down (a fall under way): hold the measured posture, stiff
+            self.last_solution = None
+            self.failures += 1
+            return self._action(o["joint_position"])
+        self.last_solution = sol
         targets = self.interface.targets(o["joint_position"], v[act], sol.torque, sol.qdd[act], self.env.dt)
+        return self._action(targets)
+
+    def _action(self, targets: np.ndarray) -> np.ndarray:
         action = targets_to_action(np.clip(targets, LOWER, UPPER)).astype(np.float32)
         if self._stiffness_action is not None:
             action = np.concatenate((action, self._stiffness_action.astype(np.float32)))
@@ -176,11 +198,11 @@ class WboscKickController:
                         self.config.timing, self.config.transfer)
 
 
-@register_controller("wbosc-cmm", "WBOSC kick, centroidal-momentum balance, integration interface")
+@register_controller("wbosc-cmm", "WBOSC kick, centroidal-momentum balance, black-box interface")
 def make_wbosc_cmm(env: NaoKickEnv) -> WboscKickController:
     return WboscKickController(env, WboscConfig(balance="cmm"))
 
 
-@register_controller("wbosc-cp", "WBOSC kick, capture-point balance, integration interface")
+@register_controller("wbosc-cp", "WBOSC kick, capture-point balance, black-box interface")
 def make_wbosc_cp(env: NaoKickEnv) -> WboscKickController:
     return WboscKickController(env, WboscConfig(balance="cp"))
