@@ -50,5 +50,7 @@ def make_controller(name: str, env: NaoKickEnv) -> Controller:
 
 
 def _load_builtin() -> None:
+    # these modules register their controllers on import
+    import controllers.keyframe
     import controllers.stand
     import controllers.wbosc_kick  # noqa: F401

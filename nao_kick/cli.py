@@ -130,6 +130,13 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_record(args: argparse.Namespace) -> int:
+    from controllers.keyframe import record_keyframes
+
+    print(f"wrote {record_keyframes(args.out)}")
+    return 0
+
+
 def _cmd_model(args: argparse.Namespace) -> int:
     from nao_kick_env.robot.assets import write_model_folder
 
@@ -178,6 +185,10 @@ def build_parser() -> argparse.ArgumentParser:
     ide = sub.add_parser("identify-servos", help="identify the servo gains K, D for the black-box interface")
     ide.add_argument("--out", type=Path, default=None, help="output file (default: models/wbosc/servo_gains.json)")
     ide.set_defaults(func=_cmd_identify)
+
+    rec = sub.add_parser("record-keyframes", help="record the keyframe kick from the WBOSC at the nominal spot")
+    rec.add_argument("--out", type=Path, default=None, help="output file (default: models/keyframes/kick_right.json)")
+    rec.set_defaults(func=_cmd_record)
 
     mo = sub.add_parser("model", help="regenerate the NAO model folder from the parameter table")
     mo.add_argument("--out", type=Path, default=None, help="output folder (default: the shipped models/nao)")

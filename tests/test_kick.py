@@ -72,3 +72,26 @@ def test_wbosc_kicks_a_ball_at_the_nominal_spot_straight_without_falling():
     assert not info["fell"]
     assert info["ball_contacts"] == 1
     assert info["direction_error_deg"] < 10.0
+
+
+def test_keyframe_mirror_is_an_involution_and_keeps_the_symmetric_home():
+    from controllers.keyframe import mirror
+    from nao_kick_env.action import HOME
+
+    rng = np.random.default_rng(0)
+    posture = HOME + rng.normal(0, 0.2, len(HOME))
+    np.testing.assert_allclose(mirror(mirror(posture)), posture)
+    np.testing.assert_allclose(mirror(HOME), HOME, atol=1e-12)
+
+
+def test_keyframe_kick_replays_open_loop_and_touches_the_nominal_ball():
+    env = NaoKickEnv(noise="none")
+    ctrl = make_controller("keyframe", env)
+    spot = np.array((0.27, -0.055))  # the nominal right-foot spot the keyframes were recorded at
+    obs, info = env.reset(seed=0, options={"task": KickTask("right", spot, 0.0, 2.5)})
+    ctrl.reset(obs, info)
+    while True:
+        obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
+        if terminated or truncated:
+            break
+    assert not info["fell"] and info["ball_contacts"] == 1
