@@ -20,7 +20,7 @@ from controllers.interfaces import BlackBoxInterface, IntegrationInterface, Serv
 from controllers.kick_planner import REPLAN_DISTANCE, KickPlan, KickTiming, choose_foot
 from controllers.registry import register_controller
 from controllers.tasks import FrameTask, OrientationTask, PostureTask
-from controllers.wbosc import solve
+from controllers.wbosc import WboscSolution, solve
 from nao_kick_env.action import LOWER, UPPER, targets_to_action
 from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.robot import nao_v5 as nao
@@ -97,23 +97,34 @@ class WboscKickController:
         o = self._parse(obs)
         t = float(o["time"][0])
         plan = self.plan
-        kick, support = plan.foot, ("right" if plan.foot == "left" else "left")
-        single = plan.single_support(t)
-        self.estimator.set_support(0 if support == "left" else 1)
+        self.estimator.set_support(0 if plan.foot == "right" else 1)
         q, v = self._state(o)
+        if t < plan.t_retracted and o["ball_visible"][0] > 0 and \
+                np.hypot(*(o["ball_position"] - plan.ball_xy)) > REPLAN_DISTANCE:
+            self.plan = self._make_plan(o, keep_foot=True)
         delay = self.env.timing.command_delay * self.env.dt
+        joints = o["joint_position"]
         if (self.config.predict_state and self.last_solution is not None and delay > 0
                 and np.isfinite(self.last_solution.qdd).all()):
             # the command acts after the delay: predict the state there with the previous command's q̈
             qdd = self.last_solution.qdd
             q = pin.integrate(self.dyn.model, q, v * delay + 0.5 * qdd * delay * delay)
             v = v + qdd * delay
-            o = dict(o)
-            o["joint_position"] = q[self.dyn.lola_q]
+            joints = q[self.dyn.lola_q]
+        sol = self._solve_at(q, v, t)
+        self.last_solution = sol
+        if sol is None:  # the estimate or the solve broke down (a fall under way): hold the posture, stiff
+            self.failures += 1
+            return self._action(o["joint_position"])
+        act = self.dyn.lola_v
+        return self._action(self.interface.targets(joints, v[act], sol.torque, sol.qdd[act], self.env.dt))
+
+    def _solve_at(self, q: np.ndarray, v: np.ndarray, t: float) -> WboscSolution | None:
+        """The prioritized torques at state (q, v) and plan time t; ``None`` if the solve breaks down."""
+        plan = self.plan
+        kick, support = plan.foot, ("right" if plan.foot == "left" else "left")
+        single = plan.single_support(t)
         self.dyn.update(q, v)
-        if t < plan.t_retracted and o["ball_visible"][0] > 0 and \
-                np.hypot(*(o["ball_position"] - plan.ball_xy)) > REPLAN_DISTANCE:
-            self.plan = plan = self._make_plan(o, keep_foot=True)
         middle = 0.5 * (self._feet_start["left"][:2] + self._feet_start["right"][:2])
         support_center = self._feet_start[support][:2] + np.array((SUPPORT_COM_X, 0.0))
         reference = plan.com_reference(t, support_center, middle)
@@ -146,16 +157,8 @@ class WboscKickController:
         try:
             sol = solve(self.dyn, contacts, tasks)
         except np.linalg.LinAlgError:
-            sol = None
-        act = self.dyn.lola_v
-        if sol is None or not np.isfinite(sol.torque).all():
-            # the estimate or the solve broke down (a fall under way): hold the measured posture, stiff
-            self.last_solution = None
-            self.failures += 1
-            return self._action(o["joint_position"])
-        self.last_solution = sol
-        targets = self.interface.targets(o["joint_position"], v[act], sol.torque, sol.qdd[act], self.env.dt)
-        return self._action(targets)
+            return None
+        return sol if np.isfinite(sol.torque).all() else None
 
     def _action(self, targets: np.ndarray) -> np.ndarray:
         action = targets_to_action(np.clip(targets, LOWER, UPPER)).astype(np.float32)
