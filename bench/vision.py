@@ -28,6 +28,7 @@ from nao_kick_env.vision.observers import VisionConfig
 from nao_kick_env.vision.projection import CameraPoseEstimator, ball_on_ground, expected_radius_px
 
 BENCH_DISTANCE_EDGES = (0.2, 0.5, 1.0, 1.5, 2.0, 3.0)
+DETECT_REPEATS = 3  # a frame's detect time is the best of this many runs (the algorithm, not the machine's noise)
 _MODEL_DRAWS = 10
 
 
@@ -81,14 +82,17 @@ class VisionBench:
         t0 = time.perf_counter()
         rgb = self.rig.render(self.sim.data, camera)
         t1 = time.perf_counter()
-        det = self.detect(camera, rgb)
-        t2 = time.perf_counter()
+        detect_s = []
+        for _ in range(DETECT_REPEATS):
+            d0 = time.perf_counter()
+            det = self.detect(camera, rgb)
+            detect_s.append(time.perf_counter() - d0)
         measured = None
         if det is not None:
             p = ball_on_ground(det, self.cameras[camera], self.pose.camera_pose(camera))
             measured = None if p is None else (float(p[0]), float(p[1]))
         return FrameRecord(Measurement((float(p_robot[0]), float(p_robot[1])), measured), camera,
-                           (t1 - t0) * 1e3, (t2 - t1) * 1e3)
+                           (t1 - t0) * 1e3, min(detect_s) * 1e3)
 
     def detect(self, camera: str, rgb: np.ndarray):
         """Detect as the pipeline does: with the ball size the estimated camera pose expects."""

@@ -55,7 +55,7 @@ class DetectorParams:
 def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
     """Algebraic (Kåsa) least-squares circle through points (N, 2): centre x, y and radius."""
     n = len(points)
-    mean = points.mean(axis=0)
+    mean = np.add.reduce(points, axis=0) / n
     a = np.empty((n, 3))
     a[:, :2] = points - mean  # centred: the normal equations decouple (Σx = Σy = 0)
     a[:, 2] = a[:, 0] ** 2 + a[:, 1] ** 2
@@ -69,17 +69,19 @@ def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
 
 
 def _borders_carpet(roi: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """Which outline points (ROI pixel coordinates) have carpet just outside them (not an occluder)."""
+    """Which outline points (ROI pixel coordinates, int) have carpet just outside them (not an occluder)."""
     if len(pts) == 0:
         return np.zeros(0, bool)
-    normal = pts - pts.mean(axis=0)
-    normal = normal / np.maximum(np.hypot(normal[:, 0], normal[:, 1]), 1e-9)[:, None]
-    probe = np.rint(pts + _PROBE_PX * normal).astype(np.intp)
+    # (ufuncs rather than mean/clip: these run on ~40 points, where numpy's wrappers cost more than the work)
+    normal = pts - np.add.reduce(pts, axis=0) / len(pts)
+    scale = _PROBE_PX / (np.maximum.reduce(np.abs(normal), axis=1) + 1e-9)
+    probe = pts + np.rint(normal * scale[:, None]).astype(pts.dtype)
     h, w = roi.shape[:2]
-    np.clip(probe[:, 0], 0, w - 1, out=probe[:, 0])
-    np.clip(probe[:, 1], 0, h - 1, out=probe[:, 1])
-    rgb = roi[probe[:, 1], probe[:, 0]].astype(np.int16)
-    return (rgb[:, 1] - rgb[:, 0] > _GREEN_MARGIN) & (rgb[:, 1] - rgb[:, 2] > _GREEN_MARGIN)
+    px = np.minimum(np.maximum(probe[:, 0], 0), w - 1)
+    py = np.minimum(np.maximum(probe[:, 1], 0), h - 1)
+    rgb = roi[py, px].astype(np.int16)
+    g = rgb[:, 1]
+    return (g - rgb[:, 0] > _GREEN_MARGIN) & (g - rgb[:, 2] > _GREEN_MARGIN)
 
 
 def ransac_circle(points: np.ndarray, tolerance: float, radius_range: tuple[float, float] | None = None,
@@ -163,7 +165,7 @@ class BallDetector:
             k = int(np.clip(patch_size // 2, 3, 15)) | 1
             opened = cv2.morphologyEx(ball, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
             retry = self._fit_mask(roi, opened, black, seed, x0, y0, image_size, radius_range, robust=True)
-            if retry is not None and (det is None or retry.score > det.score):
+            if retry is not None:  # its outline is the carpet border only: scores are not comparable
                 det = retry
         return det
 
@@ -183,8 +185,9 @@ class BallDetector:
         w, h = image_size
         inside = (pts[:, 0] > 0) & (pts[:, 1] > 0) & (pts[:, 0] < w - 1) & (pts[:, 1] < h - 1)
         outline = pts[inside]
-        outline = outline[_borders_carpet(roi, outline - (x0, y0))].astype(np.float64)
         outline = outline[:: max(1, len(outline) // _MAX_FIT_POINTS)]
+        # drop the outline along an occluder (a foot): only carpet borders the ball
+        outline = outline[_borders_carpet(roi, outline - (x0, y0))].astype(np.float64)
         if len(outline) < p.min_outline_points:
             return None
         if robust:
@@ -195,7 +198,8 @@ class BallDetector:
             inliers = outline[d <= max(1.5, 0.15 * r)]  # pixel quantization: ±1 px on small balls
         if len(inliers) < p.min_outline_points:
             return None
-        cx, cy, r = fit_circle(inliers)
+        if robust or len(inliers) < len(outline):  # refit on the inliers (unchanged when all are)
+            cx, cy, r = fit_circle(inliers)
         r += 0.5  # the contour runs along the outermost ball pixels: the edge lies half a pixel further out
         score = len(inliers) / len(outline)
         if not (p.min_radius <= r <= p.max_radius) or score < p.min_inlier_fraction:

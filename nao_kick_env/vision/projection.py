@@ -81,13 +81,16 @@ class CameraPoseEstimator:
 
 
 def expected_radius_px(spec: CameraSpec, pose: CameraPose, u: float, v: float) -> float | None:
-    """Image radius [px] of a ball on the ground seen at pixel (u, v); ``None`` above the horizon."""
-    d = pose.rotation @ spec.ray(u, v)
-    height = pose.position[2] - nao.BALL_RADIUS
-    if d[2] >= -1e-3 or height <= 0:
+    """Image radius [px] of a ball on the ground seen at pixel (u, v); ``None`` above the horizon.
+    (Scalar arithmetic: it runs for every candidate of every frame.)"""
+    f = spec.focal_px
+    ry, rz = -(u - spec.width / 2) / f, -(v - spec.height / 2) / f  # ray (1, ry, rz) in the camera frame
+    r20, r21, r22 = pose.rotation[2].tolist()
+    dz = (r20 + r21 * ry + r22 * rz) / math.sqrt(1.0 + ry * ry + rz * rz)
+    height = float(pose.position[2]) - nao.BALL_RADIUS
+    if dz >= -1e-3 or height <= 0:
         return None
-    distance = height / -d[2]
-    return spec.focal_px * nao.BALL_RADIUS / max(distance, nao.BALL_RADIUS * 1.01)
+    return f * nao.BALL_RADIUS / max(height / -dz, nao.BALL_RADIUS * 1.01)
 
 
 def ball_on_ground(det: Detection, spec: CameraSpec, pose: CameraPose) -> np.ndarray | None:
