@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
 import os
 import platform
 import time
@@ -133,8 +134,9 @@ def evaluate(config: EvalConfig, progress: bool = True) -> EvalResult:
             finally:
                 env.close()
         else:
-            with ProcessPoolExecutor(max_workers=config.workers, initializer=_init_worker,
-                                     initargs=(config,)) as pool:
+            # spawn, not fork: a forked OpenGL (EGL) context deadlocks in the child
+            with ProcessPoolExecutor(max_workers=config.workers, initializer=_init_worker, initargs=(config,),
+                                     mp_context=multiprocessing.get_context("spawn")) as pool:
                 for row in pool.map(_run_in_worker, seeds):
                     rows.append(row)
                     bar.update(1)

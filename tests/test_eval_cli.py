@@ -53,3 +53,9 @@ def test_cli_bench_env_writes_both_figures(tmp_path):
     assert main(["bench", "env", "--steps", "50", "--repeats", "1", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
     assert data["env_steps_per_s"] > 0 and data["physics_only_steps_per_s"] > data["env_steps_per_s"] * 0.5
+
+
+def test_parallel_evaluation_with_rendered_vision_does_not_hang():
+    """Workers are spawned, not forked: a forked EGL context deadlocks."""
+    result = evaluate(EvalConfig(episodes=2, workers=2, ball_obs="vision"), progress=False)
+    assert result.complete and len(result.episodes) == 2
