@@ -171,3 +171,15 @@ def test_integration_interface_tracks_a_sinusoid_without_growing():
         assert 0.9 <= row["amplitude_growth"] <= 1.1, (joint, row)
         assert row["rms_error_rad"] < 0.1, (joint, row)
         assert row["rms_error_rad"] < blackbox[joint]["rms_error_rad"]
+
+
+@pytest.mark.slow
+def test_interface_experiment_full_length():
+    """The seed report's Fig. 3 experiment at full length (20 s): the integration interface's amplitude does not
+    grow. Slow (≈ 10 s); run with ``make test-slow``."""
+    from bench.interface_tracking import run
+
+    results = run(duration_s=20.0)["results"]
+    for row in results["integration"].values():
+        assert 0.9 <= row["amplitude_growth"] <= 1.1
+        assert row["rms_error_rad"] < 0.1
