@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from controllers.dynamics import NaoDynamics
 
-VELOCITY_FILTER = 1.0  # weight of the newest encoder difference (1: none; any lag destabilized the kick)
+VELOCITY_FILTER = 0.5  # first-order low-pass weight of the newest encoder difference
 
 
 def _rot_xyz(roll: float, pitch: float, yaw: float) -> np.ndarray:

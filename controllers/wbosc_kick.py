@@ -43,7 +43,7 @@ class WboscConfig:
     torso_gains: tuple[float, float] | None = None  # e.g. (20, 6): a torso-upright task (off: it destabilized)
     torso_below_kick: bool = False  # the torso-upright task below the kick foot (else right below balance)
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
-    predict_state: bool = False  # run the WBOSC on the state predicted for when the command takes effect
+    predict_state: bool = True  # run the WBOSC on the state predicted for when the command takes effect
     oracle_state: bool = False  # debugging only: use MuJoCo's true state instead of the estimate
 
     def __post_init__(self) -> None:
