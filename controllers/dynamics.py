@@ -96,6 +96,3 @@ class NaoDynamics:
 
     def frame_pose(self, frame_id: int) -> pin.SE3:
         return self.data.oMf[frame_id]
-
-    def frame_velocity(self, frame_id: int) -> np.ndarray:
-        return pin.getFrameVelocity(self.model, self.data, frame_id, WORLD).vector

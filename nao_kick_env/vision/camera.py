@@ -42,12 +42,6 @@ class CameraSpec:
         f = self.focal_px
         return self.width / 2 - f * p_cam[1] / p_cam[0], self.height / 2 - f * p_cam[2] / p_cam[0]
 
-    def ray(self, u: float, v: float) -> np.ndarray:
-        """Unit direction (NAO camera frame) through pixel (u, v)."""
-        f = self.focal_px
-        d = np.array((1.0, -(u - self.width / 2) / f, -(v - self.height / 2) / f))
-        return d / np.linalg.norm(d)
-
 
 def default_cameras(top: tuple[int, int] = (640, 480), bottom: tuple[int, int] = (320, 240)) -> dict[str, CameraSpec]:
     """The NAO V5 cameras at the given resolutions (width, height)."""
