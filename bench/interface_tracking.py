@@ -89,5 +89,3 @@ def run(duration_s: float = 20.0, noise: str = "nominal") -> dict:
     return {"benchmark": "interfaces", "duration_s": duration_s, "noise": noise, "frequency_hz": FREQUENCY,
             "amplitude_rad": AMPLITUDE,
             "results": {name: track(name, duration_s, noise) for name in ("blackbox", "integration")}}
-
-

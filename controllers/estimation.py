@@ -95,4 +95,3 @@ class StateEstimator:
         v[:3] = np.linalg.solve(J[:, :3], -(J[:, 3:] @ v[3:]))
         self.q, self.v = q, v
         return q, v
-

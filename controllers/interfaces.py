@@ -118,4 +118,3 @@ class IntegrationInterface:
         qd_next = velocity + qdd * h
         q_next = q + velocity * h + 0.5 * qdd * h * h
         return q_next if self.pure else q_next + (torque + self.D * qd_next) / self.K
-

@@ -87,4 +87,3 @@ def run(out_dir: Path, episodes: int = 1, seed: int = 0, noise: str = "nominal")
         raise ValueError(f"episodes must be ≥ 1, got {episodes}")
     return [run_episode(Path(out_dir) / f"episode_{seed + k:03d}" if episodes > 1 else Path(out_dir), seed + k, noise)
             for k in range(episodes)]
-

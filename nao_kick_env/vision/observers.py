@@ -187,4 +187,3 @@ def make_ball_observer(mode: str, model, config: VisionConfig | None = None):
     if mode == "vision_model":
         return VisionModelObserver(config)
     raise ValueError(f"ball_obs must be one of {BALL_OBS_MODES}, got {mode!r}")
-
