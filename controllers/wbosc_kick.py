@@ -36,6 +36,7 @@ class WboscConfig:
     balance: str = "cmm"  # "cp" (capture point) | "cmm" (centroidal momentum)
     interface: str = "blackbox"  # "blackbox" | "integration"
     balance_first: bool = True
+    balance_enabled: bool = True  # False: no balance task (the push experiment's "balance off")
     timing: KickTiming = field(default_factory=KickTiming)
     transfer: float = 1.3  # ball speed / foot speed at contact (calibrated by bench/kick_calibration.py)
     kick_gains: tuple[float, float] = (400.0, 40.0)
@@ -142,7 +143,10 @@ class WboscKickController:
         if self.torso is not None:  # upright: roll and pitch to zero, the yaw left as it is
             rot = self.dyn.frame_pose(self.torso.frame_id).rotation
             self.torso.target = pin.rpy.rpyToMatrix(0.0, 0.0, math.atan2(rot[1, 0], rot[0, 0]))
-        upper = [balance] if self.torso is None else [balance, self.torso]
+        if not self.config.balance_enabled:
+            upper = [] if self.torso is None else [self.torso]
+        else:
+            upper = [balance] if self.torso is None else [balance, self.torso]
         tasks = list(upper)
         if single:
             pos, vel, acc, yaw, yaw_rate = plan.foot_reference(t)
@@ -150,7 +154,8 @@ class WboscKickController:
             task.set_target(pos, pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.concatenate((vel, (0.0, 0.0, yaw_rate))),
                             np.concatenate((acc, np.zeros(3))))
             if self.torso is not None and self.config.torso_below_kick:
-                tasks = [balance, task, self.torso] if self.config.balance_first else [task, balance, self.torso]
+                lead = upper[:-1]  # balance, if on
+                tasks = [*lead, task, self.torso] if self.config.balance_first else [task, *lead, self.torso]
             else:
                 tasks = [*upper, task] if self.config.balance_first else [task, *upper]
         tasks.append(self.posture)

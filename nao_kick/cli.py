@@ -6,7 +6,7 @@
     nao-kick bench vision --json vision.json
     nao-kick vision --episodes 1 --out DIR    # annotated frames + video
     nao-kick vision fit-model                 # refit models/vision/vision_model.json
-    nao-kick bench wbosc | interfaces
+    nao-kick bench wbosc | interfaces | push
     nao-kick identify-servos  # refit models/wbosc/servo_gains.json
     nao-kick model            # regenerate models/nao from the parameter table
 """
@@ -66,6 +66,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         out = run()
         for key, value in out.items():
             print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
+    elif args.name == "push":
+        from bench.push import run
+
+        out = run(trials=args.trials, noise=args.noise, balance_kind=args.balance)
+        for row in out["results"]:
+            print(f"ball {row['speed_mps']:4.1f} m/s  survive: balance on {row['survive_balance_on']:.0%}  "
+                  f"balance off {row['survive_balance_off']:.0%}")
     elif args.name == "interfaces":
         from bench.interface_tracking import run
 
@@ -163,13 +170,15 @@ def build_parser() -> argparse.ArgumentParser:
     ev.set_defaults(func=_cmd_eval)
 
     be = sub.add_parser("bench", help="run a benchmark (prints figures, optional JSON)")
-    be.add_argument("name", choices=("env", "timestep", "vision", "wbosc", "interfaces"))
+    be.add_argument("name", choices=("env", "timestep", "vision", "wbosc", "interfaces", "push"))
+    be.add_argument("--trials", type=int, default=10, help="push: trials per speed and controller")
+    be.add_argument("--balance", default="cmm", help="push: balance controller, cmm | cp")
     be.add_argument("--steps", type=int, default=2000, help="env: control steps per round")
     be.add_argument("--repeats", type=int, default=3, help="env: rounds (best is reported)")
     be.add_argument("--timing", default="v5", help="env: timing preset")
     be.add_argument("--ball-obs", default="oracle", help="env: ball observation mode")
     be.add_argument("--samples", type=int, default=400, help="vision: frames measured")
-    be.add_argument("--noise", default="nominal", help="vision: sensor noise level")
+    be.add_argument("--noise", default="nominal", help="vision, push: sensor noise level")
     be.add_argument("--json", type=Path, default=None)
     be.set_defaults(func=_cmd_bench)
 

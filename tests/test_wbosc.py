@@ -183,3 +183,13 @@ def test_interface_experiment_full_length():
     for row in results["integration"].values():
         assert 0.9 <= row["amplitude_growth"] <= 1.1
         assert row["rms_error_rad"] < 0.1
+
+
+@pytest.mark.slow
+def test_push_on_one_foot_balance_on_survives_where_balance_off_falls():
+    """The seed report's balance experiment at 8 m/s (44 g ball, impulse ≤ 0.7 N·s), 10 seeds each."""
+    from bench.push import trial
+
+    on = [trial(8.0, True, seed) for seed in range(10)]
+    off = [trial(8.0, False, seed) for seed in range(10)]
+    assert sum(on) >= 9 and sum(off) <= 1, (on, off)
