@@ -308,6 +308,8 @@ class NaoKickEnv(gym.Env, EzPickle):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
+        if self.task is None:
+            raise RuntimeError("call reset() before render()")
         if self.render_mode == "human":
             return self._render_human()
         if self._renderer is None:
