@@ -5,7 +5,6 @@ Episode ``i`` uses seed ``seed + i``, so a run is reproducible and any episode c
 
 from __future__ import annotations
 
-import json
 import math
 import multiprocessing
 import os
@@ -19,6 +18,7 @@ from tqdm import tqdm
 
 from controllers import make_controller
 from eval.metrics import aggregate
+from nao_kick_env.jsonio import write_json_atomic
 from nao_kick_env.kick_env import NaoKickEnv
 
 EPISODE_KEYS = ("seed", "foot", "ball_x_m", "ball_y_m", "target_direction_deg", "target_distance_m", "is_success",
@@ -64,11 +64,7 @@ class EvalResult:
 
     def write_json(self, path: Path) -> None:
         """Write atomically (a partial file never replaces a good one)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text(json.dumps(self.to_json(), indent=2))
-        tmp.replace(path)
+        write_json_atomic(path, self.to_json())
 
 
 def run_episode(config: EvalConfig, seed: int, env: NaoKickEnv | None = None) -> dict:

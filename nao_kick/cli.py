@@ -18,14 +18,13 @@ import json
 import sys
 from pathlib import Path
 
+from nao_kick_env.jsonio import write_json_atomic
+
 
 def _write_json(payload: dict, path: Path | None) -> None:
     if path is None:
         return
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(payload, indent=2))
-    tmp.replace(path)
+    write_json_atomic(path, payload)
     print(f"wrote {path}")
 
 

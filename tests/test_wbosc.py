@@ -33,6 +33,15 @@ def _random_state(dyn, rng):
     return q, v
 
 
+def _random_states(dyn, seed, count):
+    """``count`` seeded random states (q, v); ``dyn`` is updated to each before it is yielded."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        q, v = _random_state(dyn, rng)
+        dyn.update(q, v)
+        yield q, v
+
+
 def _tasks(dyn):
     com = ComTask(kp=50.0, kd=10.0)
     com.target = dyn.com + np.array((0.01, -0.02, 0.0))
@@ -43,11 +52,8 @@ def _tasks(dyn):
 
 
 def test_task_jacobians_match_finite_differences(dyn):
-    rng = np.random.default_rng(3)
     eps = 1e-6
-    for _ in range(5):
-        q, v = _random_state(dyn, rng)
-        dyn.update(q, v)
+    for q, v in _random_states(dyn, 3, 5):
         tasks = [FrameTask("f", "r_sole", dyn), FrameTask("c", "CameraTop_frame", dyn), ComTask(),
                  OrientationTask("o", "torso", dyn)]
         for task in tasks:
@@ -74,11 +80,8 @@ def test_task_jacobians_match_finite_differences(dyn):
 
 
 def test_drift_terms_match_finite_differences(dyn):
-    rng = np.random.default_rng(4)
     h = 1e-6
-    for _ in range(5):
-        q, v = _random_state(dyn, rng)
-        dyn.update(q, v)
+    for q, v in _random_states(dyn, 4, 5):
         fid = dyn.frame_id("r_sole")
         J0, drift = dyn.frame_jacobian(fid).copy(), dyn.frame_drift(fid).copy()
         com_drift, Jc0 = dyn.com_drift.copy(), dyn.Jcom.copy()
@@ -88,22 +91,16 @@ def test_drift_terms_match_finite_differences(dyn):
 
 
 def test_momentum_matrix_gives_pinocchio_centroidal_momentum(dyn):
-    rng = np.random.default_rng(5)
     data = dyn.model.createData()
-    for _ in range(10):
-        q, v = _random_state(dyn, rng)
-        dyn.update(q, v)
+    for q, v in _random_states(dyn, 5, 10):
         h = pin.computeCentroidalMomentum(dyn.model, data, q, v).vector
         np.testing.assert_allclose(MomentumTask().compute_jacobian(dyn) @ v, h, rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.parametrize("contacts", [("l_sole",), ("l_sole", "r_sole")])
 def test_priorities_are_strict_and_the_support_does_not_move(dyn, contacts):
-    rng = np.random.default_rng(6)
     frames = [dyn.frame_id(c) for c in contacts]
-    for _ in range(10):
-        q, v = _random_state(dyn, rng)
-        dyn.update(q, v)
+    for _ in _random_states(dyn, 6, 10):
         tasks = _tasks(dyn)
         if len(frames) == 2:
             tasks = [tasks[0], tasks[2]]  # the kick foot is a support here

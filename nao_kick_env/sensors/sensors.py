@@ -120,7 +120,7 @@ class SensorModel:
             roll, pitch = roll + bias[0] + noise[-2], pitch + bias[1] + noise[-1]
         else:
             roll, pitch = roll + bias[0], pitch + bias[1]
-        position = np.rint(v[:j] * (1.0 / ENCODER_RESOLUTION)) * ENCODER_RESOLUTION
+        position = quantize_encoder(v[:j])
         fsr = v[j + 10:]
         np.maximum(fsr, 0.0, out=fsr)
         return SensorReading(position, v[j:j + 3], v[j + 3:j + 6], np.array((roll, pitch)), fsr)

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from nao_kick_env.jsonio import write_json_atomic
+
 DISTANCE_EDGES = (0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0)  # [m]
 BEARING_EDGES_DEG = (-25.0, -12.5, 0.0, 12.5, 25.0)
 MIN_SAMPLES_PER_BIN = 5
@@ -112,11 +114,7 @@ class VisionErrorModel:
                 "bins": [{"distance_bin": i, "bearing_bin": j, **asdict(s)} for (i, j), s in sorted(self.bins.items())]}
 
     def save(self, path: Path) -> None:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(self.to_json(), indent=1))
-        tmp.replace(path)
+        write_json_atomic(path, self.to_json(), indent=1)
 
     @classmethod
     def load(cls, path: Path | None = None) -> VisionErrorModel:
