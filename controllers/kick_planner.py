@@ -26,6 +26,10 @@ TOE_X = 0.105  # [m] front face of the upper foot box, sole frame
 FACE_Y = nao.SOLE_CENTER_Y_OUTBOARD  # [m] the upper box is centred this far outboard
 CONTACT_HEIGHT = 0.022  # [m] sole height at contact: the front face (sole + 0.02…0.06 m) spans the ball centre
 REPLAN_DISTANCE = 0.02  # [m] ball estimate change that triggers a new plan before the swing
+FACE_HALF_WIDTH = 0.026  # [m] half-width of the front face the ball may touch (0.036 minus a 10 mm edge)
+SOLE_BACK_X, SOLE_FRONT_X = (nao.SOLE_CENTER_X - nao.SOLE_SIZE[0] / 2, nao.SOLE_CENTER_X + nao.SOLE_SIZE[0] / 2)
+SOLE_INNER_Y = nao.SOLE_SIZE[1] / 2 - nao.SOLE_CENTER_Y_OUTBOARD  # [m] sole frame to the sole's inner edge
+FEET_GAP = 0.012  # [m] the least gap between the soles' footprints while the kick foot is in the air
 
 
 @dataclass(frozen=True)
@@ -70,7 +74,7 @@ class KickPlan:
     and yaw; ``phase(t)`` names the phase; ``single_support(t)`` says whether the kick foot is off the ground."""
 
     def __init__(self, foot: str, sole_start: np.ndarray, ball_xy: np.ndarray, direction: float, distance: float,
-                 hip: np.ndarray, timing: KickTiming, transfer: float) -> None:
+                 hip: np.ndarray, timing: KickTiming, transfer: float, support_y: float) -> None:
         self.foot, self.timing, self.transfer = foot, timing, transfer
         self.sole_start = sole_start.copy()
         self.direction, self.distance = direction, distance
@@ -85,19 +89,22 @@ class KickPlan:
         self.t_done = self.t_placed + T.unshift
         d = np.array((math.cos(direction), math.sin(direction)))
         side = 1.0 if foot == "left" else -1.0
-        lateral = np.array((-d[1], d[0])) * side * FACE_Y  # the face centre is outboard of the sole frame
-        contact = ball_xy - nao.BALL_RADIUS * d - TOE_X * d - lateral
+        contact = contact_point(foot, ball_xy, direction, support_y)
+        self.clearance = feet_clearance(foot, contact, direction, support_y)
         # reachability: the ankle above the contact point must be within leg reach of the hip
         ankle_height = CONTACT_HEIGHT + nao.FOOT_HEIGHT
         horizontal = contact - hip[:2]
         max_horizontal = math.sqrt(max(LEG_REACH**2 - (hip[2] - ankle_height) ** 2, 0.0))
-        self.reachable = bool(np.hypot(*horizontal) <= max_horizontal)
-        if not self.reachable:
+        in_reach = bool(np.hypot(*horizontal) <= max_horizontal)
+        self.reachable = in_reach and self.clearance >= 0.0
+        if not in_reach:
             contact = hip[:2] + horizontal * (max_horizontal / np.hypot(*horizontal))
         self.contact = contact
         self.foot_speed = speed_for_distance(distance) / transfer
         start = sole_start
         retract = np.array((*(start[:2] - 0.06 * d), 0.045))
+        # the foot turns to the kick direction while lifting: keep its footprint clear of the support foot
+        retract[1] = side * max(side * retract[1], min_outboard(foot, support_y, direction))
         contact3 = np.array((*contact, CONTACT_HEIGHT))
         through = np.array((*(contact + 0.05 * d), CONTACT_HEIGHT + 0.02))
         above = np.array((start[0], start[1], 0.03))
@@ -159,6 +166,48 @@ class KickPlan:
         return middle_xy + self.support_weight(t) * (support_xy - middle_xy)
 
 
-def choose_foot(ball_xy: np.ndarray) -> str:
-    """The foot on the ball's side kicks."""
-    return "left" if ball_xy[1] >= 0.0 else "right"
+def footprint_inboard(foot: str, yaw: float) -> float:
+    """How far [m] the sole footprint, turned by ``yaw`` [rad], reaches inboard of its sole frame."""
+    side = 1.0 if foot == "left" else -1.0
+    x_ends = (SOLE_BACK_X, SOLE_FRONT_X)
+    return max(side * x * math.sin(yaw) for x in x_ends) + SOLE_INNER_Y * math.cos(yaw)
+
+
+def min_outboard(foot: str, support_y: float, yaw: float) -> float:
+    """The least outboard coordinate side·y [m] of the kick sole frame that keeps its footprint (turned by
+    ``yaw``) ``FEET_GAP`` clear of the support sole at lateral position ``support_y``."""
+    side = 1.0 if foot == "left" else -1.0
+    return side * support_y + SOLE_INNER_Y + FEET_GAP + footprint_inboard(foot, yaw)
+
+
+def contact_point(foot: str, ball_xy: np.ndarray, direction: float, support_y: float) -> np.ndarray:
+    """Kick-sole position (robot frame, xy [m]) at contact: the front face touches the ball on the side
+    opposite the target direction [rad]. The face pushes the ball along its normal wherever it touches, so
+    the touch point slides along the face (from its centre towards its inner edge) as far as needed to keep
+    the kick foot clear of the support foot at lateral position ``support_y`` [m]."""
+    d = np.array((math.cos(direction), math.sin(direction)))
+    u = np.array((-d[1], d[0]))  # left of the direction
+    side = 1.0 if foot == "left" else -1.0
+    base = ball_xy - (nao.BALL_RADIUS + TOE_X) * d  # the sole frame if the ball touched the face at s = 0
+    # sole = base − s·side·u for a touch s outboard of the sole frame; its outboard coordinate is
+    # side·base_y − s·cos(direction)
+    s_clear = (side * base[1] - min_outboard(foot, support_y, direction)) / max(math.cos(direction), 1e-6)
+    s = min(max(min(FACE_Y, s_clear), FACE_Y - FACE_HALF_WIDTH), FACE_Y + FACE_HALF_WIDTH)
+    return base - s * side * u
+
+
+def feet_clearance(foot: str, contact_xy: np.ndarray, direction: float, support_y: float) -> float:
+    """Lateral margin [m] (negative: overlap) between the kick foot at ``contact_xy`` and the support foot."""
+    side = 1.0 if foot == "left" else -1.0
+    return side * contact_xy[1] - min_outboard(foot, support_y, direction)
+
+
+def choose_foot(ball_xy: np.ndarray, direction: float, feet_y: dict[str, float]) -> str:
+    """The foot with the more lateral room to the support foot at contact (``feet_y``: sole frames' y [m]).
+    An angled kick is taken by the foot that does not cross in front of the other: a ball just right of
+    centre sent to the right is kicked with the left foot."""
+    margins = {}
+    for foot, other in (("left", "right"), ("right", "left")):
+        contact = contact_point(foot, ball_xy, direction, feet_y[other])
+        margins[foot] = feet_clearance(foot, contact, direction, feet_y[other])
+    return "left" if margins["left"] >= margins["right"] else "right"

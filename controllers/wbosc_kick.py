@@ -45,6 +45,8 @@ class WboscConfig:
     torso_below_kick: bool = False  # the torso-upright task below the kick foot (else right below balance)
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
     predict_state: bool = True  # run the WBOSC on the state predicted for when the command takes effect
+    measurement_weight: float = 1.0  # 1: the WBOSC runs on the (predicted) measured state; < 1: on an internal
+    # model state, integrated from the solve's q̈ and pulled this fraction of the way to the measurement each cycle
     oracle_state: bool = False  # debugging only: use MuJoCo's true state instead of the estimate
 
     def __post_init__(self) -> None:
@@ -92,6 +94,7 @@ class WboscKickController:
         self.com_height = float(self.dyn.com[2])
         self.plan = self._make_plan(o)
         self.last_solution = None
+        self._model_state: tuple[np.ndarray, np.ndarray] | None = None
         self.failures = 0  # control cycles whose solve broke down
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -112,8 +115,17 @@ class WboscKickController:
             q = pin.integrate(self.dyn.model, q, v * delay + 0.5 * qdd * delay * delay)
             v = v + qdd * delay
             joints = q[self.dyn.lola_q]
+        beta = self.config.measurement_weight
+        if self._model_state is not None and beta < 1.0:
+            q_model, v_model = self._model_state
+            q = pin.interpolate(self.dyn.model, q_model, q, beta)
+            v = v_model + beta * (v - v_model)
+            joints = q[self.dyn.lola_q]
         sol = self._solve_at(q, v, t)
         self.last_solution = sol
+        if sol is not None:
+            dt = self.env.dt
+            self._model_state = (pin.integrate(self.dyn.model, q, v * dt + 0.5 * sol.qdd * dt * dt), v + sol.qdd * dt)
         if sol is None:  # the estimate or the solve broke down (a fall under way): hold the posture, stiff
             self.failures += 1
             return self._action(o["joint_position"])
@@ -198,12 +210,15 @@ class WboscKickController:
     def _make_plan(self, o: dict[str, np.ndarray], keep_foot: bool = False) -> KickPlan:
         ball = o["ball_position"].copy()
         cos_d, sin_d, distance = o["command"]
-        foot = self.plan.foot if keep_foot else choose_foot(ball)
+        direction = math.atan2(sin_d, cos_d)
+        feet_y = {side: float(p[1]) for side, p in self._feet_start.items()}
+        foot = self.plan.foot if keep_foot else choose_foot(ball, direction, feet_y)
+        support = "right" if foot == "left" else "left"
         hip = self.dyn.frame_pose(self.hips[foot]).translation.copy()
         hip[0] += SUPPORT_COM_X - self.dyn.com[0]  # where the hip will be on one leg (CoM moved, crouched)
         hip[2] -= CROUCH
-        return KickPlan(foot, self._feet_start[foot], ball, math.atan2(sin_d, cos_d), float(distance), hip,
-                        self.config.timing, self.config.transfer)
+        return KickPlan(foot, self._feet_start[foot], ball, direction, float(distance), hip,
+                        self.config.timing, self.config.transfer, feet_y[support])
 
 
 @register_controller("wbosc-cmm", "WBOSC kick, centroidal-momentum balance, black-box interface")

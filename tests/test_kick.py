@@ -17,7 +17,7 @@ from nao_kick_env.scenario import KickTask
 
 def _plan(direction=0.2, distance=2.0, ball=(0.27, -0.05)):
     return KickPlan("right", np.array((0.0, -0.05, 0.0)), np.array(ball), direction, distance,
-                    np.array((0.0, -0.05, 0.20)), KickTiming(), transfer=1.3)
+                    np.array((0.0, -0.05, 0.20)), KickTiming(), transfer=1.3, support_y=0.05)
 
 
 def test_foot_trajectory_is_continuous_in_position_and_velocity():
