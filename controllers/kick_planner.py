@@ -27,9 +27,9 @@ FACE_Y = nao.SOLE_CENTER_Y_OUTBOARD  # [m] the upper box is centred this far out
 CONTACT_HEIGHT = 0.022  # [m] sole height at contact: the front face (sole + 0.02…0.06 m) spans the ball centre
 REPLAN_DISTANCE = 0.02  # [m] ball estimate change that triggers a new plan before the swing
 FACE_HALF_WIDTH = 0.026  # [m] half-width of the front face the ball may touch (0.036 minus a 10 mm edge)
-SOLE_BACK_X, SOLE_FRONT_X = (nao.SOLE_CENTER_X - nao.SOLE_SIZE[0] / 2, nao.SOLE_CENTER_X + nao.SOLE_SIZE[0] / 2)
-SOLE_INNER_Y = nao.SOLE_SIZE[1] / 2 - nao.SOLE_CENTER_Y_OUTBOARD  # [m] sole frame to the sole's inner edge
-FEET_GAP = 0.012  # [m] the least gap between the soles' footprints while the kick foot is in the air
+FEET_GAP = 0.008  # [m] the least gap between the soles' footprints while the kick foot is in the air
+APPROACH = 0.04  # [m] the kick foot arrives at the ball along the target direction over at least this
+CLEARANCE_SAMPLES = 60  # trajectory samples checked for the feet's clearance
 
 
 @dataclass(frozen=True)
@@ -74,7 +74,7 @@ class KickPlan:
     and yaw; ``phase(t)`` names the phase; ``single_support(t)`` says whether the kick foot is off the ground."""
 
     def __init__(self, foot: str, sole_start: np.ndarray, ball_xy: np.ndarray, direction: float, distance: float,
-                 hip: np.ndarray, timing: KickTiming, transfer: float, support_y: float) -> None:
+                 hip: np.ndarray, timing: KickTiming, transfer: float, support_xy: np.ndarray) -> None:
         self.foot, self.timing, self.transfer = foot, timing, transfer
         self.sole_start = sole_start.copy()
         self.direction, self.distance = direction, distance
@@ -88,36 +88,56 @@ class KickPlan:
         self.t_placed = self.t_recovered + T.place
         self.t_done = self.t_placed + T.unshift
         d = np.array((math.cos(direction), math.sin(direction)))
-        side = 1.0 if foot == "left" else -1.0
-        contact = contact_point(foot, ball_xy, direction, support_y)
-        self.clearance = feet_clearance(foot, contact, direction, support_y)
+        contact = contact_point(foot, ball_xy, direction, support_xy)
         # reachability: the ankle above the contact point must be within leg reach of the hip
         ankle_height = CONTACT_HEIGHT + nao.FOOT_HEIGHT
         horizontal = contact - hip[:2]
         max_horizontal = math.sqrt(max(LEG_REACH**2 - (hip[2] - ankle_height) ** 2, 0.0))
         in_reach = bool(np.hypot(*horizontal) <= max_horizontal)
-        self.reachable = in_reach and self.clearance >= 0.0
         if not in_reach:
             contact = hip[:2] + horizontal * (max_horizontal / np.hypot(*horizontal))
         self.contact = contact
         self.foot_speed = speed_for_distance(distance) / transfer
         start = sole_start
-        retract = np.array((*(start[:2] - 0.06 * d), 0.045))
-        # the foot turns to the kick direction while lifting: keep its footprint clear of the support foot
-        retract[1] = side * max(side * retract[1], min_outboard(foot, support_y, direction))
-        contact3 = np.array((*contact, CONTACT_HEIGHT))
-        through = np.array((*(contact + 0.05 * d), CONTACT_HEIGHT + 0.02))
-        above = np.array((start[0], start[1], 0.03))
-        down = start.copy()
-        zero = np.zeros(3)
-        v_hit = np.array((*(self.foot_speed * d), 0.0))
+        self._key_poses = {
+            "start": start.copy(),
+            "retract": np.array((*(start[:2] - 0.06 * d), 0.045)),
+            "contact": np.array((*contact, CONTACT_HEIGHT)),
+            "through": np.array((*(contact + 0.05 * d), CONTACT_HEIGHT + 0.02)),
+            "above": np.array((start[0], start[1], 0.03)),
+        }
+        self._build_segments()
+        # the foot turns while it moves: push the retract and follow-through poses outboard until the whole
+        # path keeps the kick footprint clear of the support sole
+        side = 1.0 if foot == "left" else -1.0
+        for _ in range(20):
+            t_worst, self.clearance = self._worst_clearance(support_xy)
+            if self.clearance >= 0.0:
+                break
+            self._key_poses["retract" if t_worst < self.t_contact else "through"][1] += side * 0.005
+            self._build_segments()
+        self.reachable = in_reach and self.clearance >= 0.0
+
+    def _build_segments(self) -> None:
+        k, zero = self._key_poses, np.zeros(3)
+        v_hit = np.array((*(self.foot_speed * np.array((math.cos(self.direction), math.sin(self.direction)))), 0.0))
         self.segments = [
-            HermiteSegment(self.t_lift, self.t_retracted, start, retract, zero, zero),
-            HermiteSegment(self.t_retracted, self.t_contact, retract, contact3, zero, v_hit),
-            HermiteSegment(self.t_contact, self.t_wrapped, contact3, through, v_hit, zero),
-            HermiteSegment(self.t_wrapped, self.t_recovered, through, above, zero, zero),
-            HermiteSegment(self.t_recovered, self.t_placed, above, down, zero, zero),
+            HermiteSegment(self.t_lift, self.t_retracted, k["start"], k["retract"], zero, zero),
+            HermiteSegment(self.t_retracted, self.t_contact, k["retract"], k["contact"], zero, v_hit),
+            HermiteSegment(self.t_contact, self.t_wrapped, k["contact"], k["through"], v_hit, zero),
+            HermiteSegment(self.t_wrapped, self.t_recovered, k["through"], k["above"], zero, zero),
+            HermiteSegment(self.t_recovered, self.t_placed, k["above"], k["start"], zero, zero),
         ]
+
+    def _worst_clearance(self, support_xy: np.ndarray) -> tuple[float, float]:
+        """(time, clearance [m]) of the closest approach of the kick footprint to the support sole."""
+        worst = (self.t_lift, math.inf)
+        for t in np.linspace(self.t_lift, self.t_recovered, CLEARANCE_SAMPLES):
+            pos, _, _, yaw, _ = self.foot_reference(float(t))
+            clearance = feet_clearance(self.foot, pos[:2], yaw, support_xy)
+            if clearance < worst[1]:
+                worst = (float(t), clearance)
+        return worst
 
     def phase(self, t: float) -> str:
         for name, end in (("shift", self.t_lift), ("lift", self.t_retracted), ("swing", self.t_contact),
@@ -166,48 +186,62 @@ class KickPlan:
         return middle_xy + self.support_weight(t) * (support_xy - middle_xy)
 
 
-def footprint_inboard(foot: str, yaw: float) -> float:
-    """How far [m] the sole footprint, turned by ``yaw`` [rad], reaches inboard of its sole frame."""
+def sole_footprint(foot: str, sole_xy: np.ndarray, yaw: float) -> np.ndarray:
+    """The sole's ground footprint: its 4 corners (robot frame, xy [m]) for the sole frame at ``sole_xy``."""
     side = 1.0 if foot == "left" else -1.0
-    x_ends = (SOLE_BACK_X, SOLE_FRONT_X)
-    return max(side * x * math.sin(yaw) for x in x_ends) + SOLE_INNER_Y * math.cos(yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
+    hx, hy = nao.SOLE_SIZE[0] / 2, nao.SOLE_SIZE[1] / 2
+    cx, cy = nao.SOLE_CENTER_X, side * nao.SOLE_CENTER_Y_OUTBOARD
+    local = np.array([(cx + a * hx, cy + b * hy) for a, b in ((1, 1), (1, -1), (-1, -1), (-1, 1))])
+    return sole_xy + local @ np.array(((c, s), (-s, c)))
 
 
-def min_outboard(foot: str, support_y: float, yaw: float) -> float:
-    """The least outboard coordinate side·y [m] of the kick sole frame that keeps its footprint (turned by
-    ``yaw``) ``FEET_GAP`` clear of the support sole at lateral position ``support_y``."""
-    side = 1.0 if foot == "left" else -1.0
-    return side * support_y + SOLE_INNER_Y + FEET_GAP + footprint_inboard(foot, yaw)
+def footprint_separation(a: np.ndarray, b: np.ndarray) -> float:
+    """Separating distance [m] of two convex footprints (corners in order): > 0 apart, ≤ 0 overlapping
+    (separating-axis test over the edge normals)."""
+    best = -math.inf
+    for poly in (a, b):
+        edges = np.roll(poly, -1, axis=0) - poly
+        for nx, ny in np.column_stack((-edges[:, 1], edges[:, 0])) / np.linalg.norm(edges, axis=1)[:, None]:
+            pa, pb = a @ (nx, ny), b @ (nx, ny)
+            best = max(best, pb.min() - pa.max(), pa.min() - pb.max())
+    return best
 
 
-def contact_point(foot: str, ball_xy: np.ndarray, direction: float, support_y: float) -> np.ndarray:
+def feet_clearance(foot: str, sole_xy: np.ndarray, yaw: float, support_xy: np.ndarray) -> float:
+    """Clearance [m] of the kick sole (at ``sole_xy``, turned by ``yaw``) from the flat support sole, less the
+    required ``FEET_GAP``: ≥ 0 means clear."""
+    support = "right" if foot == "left" else "left"
+    kick = sole_footprint(foot, np.asarray(sole_xy)[:2], yaw)
+    return footprint_separation(kick, sole_footprint(support, np.asarray(support_xy)[:2], 0.0)) - FEET_GAP
+
+
+def contact_point(foot: str, ball_xy: np.ndarray, direction: float, support_xy: np.ndarray) -> np.ndarray:
     """Kick-sole position (robot frame, xy [m]) at contact: the front face touches the ball on the side
     opposite the target direction [rad]. The face pushes the ball along its normal wherever it touches, so
     the touch point slides along the face (from its centre towards its inner edge) as far as needed to keep
-    the kick foot clear of the support foot at lateral position ``support_y`` [m]."""
+    the kick foot clear of the support sole at ``support_xy``; if no touch point is clear, the innermost."""
     d = np.array((math.cos(direction), math.sin(direction)))
     u = np.array((-d[1], d[0]))  # left of the direction
     side = 1.0 if foot == "left" else -1.0
     base = ball_xy - (nao.BALL_RADIUS + TOE_X) * d  # the sole frame if the ball touched the face at s = 0
-    # sole = base − s·side·u for a touch s outboard of the sole frame; its outboard coordinate is
-    # side·base_y − s·cos(direction)
-    s_clear = (side * base[1] - min_outboard(foot, support_y, direction)) / max(math.cos(direction), 1e-6)
-    s = min(max(min(FACE_Y, s_clear), FACE_Y - FACE_HALF_WIDTH), FACE_Y + FACE_HALF_WIDTH)
-    return base - s * side * u
+    for s in np.linspace(FACE_Y, FACE_Y - FACE_HALF_WIDTH, 14):  # s: touch point outboard of the sole frame
+        sole = base - s * side * u
+        # the foot arrives along the direction: clear over the last APPROACH metres too
+        approach = (sole - lam * d for lam in (0.0, APPROACH / 2, APPROACH))
+        if min(feet_clearance(foot, p, direction, support_xy) for p in approach) >= 0.0:
+            break
+    return sole
 
 
-def feet_clearance(foot: str, contact_xy: np.ndarray, direction: float, support_y: float) -> float:
-    """Lateral margin [m] (negative: overlap) between the kick foot at ``contact_xy`` and the support foot."""
-    side = 1.0 if foot == "left" else -1.0
-    return side * contact_xy[1] - min_outboard(foot, support_y, direction)
-
-
-def choose_foot(ball_xy: np.ndarray, direction: float, feet_y: dict[str, float]) -> str:
-    """The foot with the more lateral room to the support foot at contact (``feet_y``: sole frames' y [m]).
-    An angled kick is taken by the foot that does not cross in front of the other: a ball just right of
-    centre sent to the right is kicked with the left foot."""
-    margins = {}
+def choose_foot(ball_xy: np.ndarray, direction: float, feet_xy: dict[str, np.ndarray]) -> str:
+    """The foot that can kick clear of the other (``feet_xy``: sole frames' ground positions [m]); where both
+    can, the one on the ball's side. An angled kick is taken by the foot that does not cross in front of the
+    other: a ball just right of centre sent to the right is kicked with the left foot."""
+    clear = {}
     for foot, other in (("left", "right"), ("right", "left")):
-        contact = contact_point(foot, ball_xy, direction, feet_y[other])
-        margins[foot] = feet_clearance(foot, contact, direction, feet_y[other])
-    return "left" if margins["left"] >= margins["right"] else "right"
+        contact = contact_point(foot, ball_xy, direction, feet_xy[other])
+        clear[foot] = feet_clearance(foot, contact, direction, feet_xy[other])
+    if min(clear.values()) >= 0.0:
+        return "left" if ball_xy[1] >= 0.5 * (feet_xy["left"][1] + feet_xy["right"][1]) else "right"
+    return "left" if clear["left"] >= clear["right"] else "right"

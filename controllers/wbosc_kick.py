@@ -211,14 +211,14 @@ class WboscKickController:
         ball = o["ball_position"].copy()
         cos_d, sin_d, distance = o["command"]
         direction = math.atan2(sin_d, cos_d)
-        feet_y = {side: float(p[1]) for side, p in self._feet_start.items()}
-        foot = self.plan.foot if keep_foot else choose_foot(ball, direction, feet_y)
+        feet_xy = {side: p[:2] for side, p in self._feet_start.items()}
+        foot = self.plan.foot if keep_foot else choose_foot(ball, direction, feet_xy)
         support = "right" if foot == "left" else "left"
         hip = self.dyn.frame_pose(self.hips[foot]).translation.copy()
         hip[0] += SUPPORT_COM_X - self.dyn.com[0]  # where the hip will be on one leg (CoM moved, crouched)
         hip[2] -= CROUCH
         return KickPlan(foot, self._feet_start[foot], ball, direction, float(distance), hip,
-                        self.config.timing, self.config.transfer, feet_y[support])
+                        self.config.timing, self.config.transfer, feet_xy[support])
 
 
 @register_controller("wbosc-cmm", "WBOSC kick, centroidal-momentum balance, black-box interface")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from controllers import CONTROLLERS, make_controller
-from controllers.kick_planner import TOE_X, KickPlan, KickTiming, choose_foot
+from controllers.kick_planner import TOE_X, KickPlan, KickTiming, choose_foot, sole_footprint
 from nao_kick_env.ball import speed_for_distance
 from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.robot import nao_v5 as nao
@@ -17,7 +17,8 @@ from nao_kick_env.scenario import KickTask
 
 def _plan(direction=0.2, distance=2.0, ball=(0.27, -0.05)):
     return KickPlan("right", np.array((0.0, -0.05, 0.0)), np.array(ball), direction, distance,
-                    np.array((0.0, -0.05, 0.20)), KickTiming(), transfer=1.3, support_y=0.05)
+                    np.array((0.0, -0.05, 0.20)), KickTiming(), transfer=1.3,
+                    support_xy=np.array((0.0, 0.05)))
 
 
 def test_foot_trajectory_is_continuous_in_position_and_velocity():
@@ -47,9 +48,65 @@ def test_unreachable_balls_are_flagged_and_pulled_into_reach():
     assert np.linalg.norm(far.contact - np.array((0.0, -0.05))) < 0.2
 
 
-def test_foot_choice_follows_the_ball_side():
-    assert choose_foot(np.array((0.27, 0.05))) == "left"
-    assert choose_foot(np.array((0.27, -0.05))) == "right"
+FEET = {"left": np.array((0.0, 0.05)), "right": np.array((0.0, -0.05))}
+
+
+def test_foot_choice_follows_the_ball_side_and_avoids_crossing_the_support_foot():
+    assert choose_foot(np.array((0.27, 0.05)), 0.0, FEET) == "left"
+    assert choose_foot(np.array((0.27, -0.05)), 0.0, FEET) == "right"
+    # a ball just right of centre sent 25° to the right: the right foot would cross in front of the left
+    assert choose_foot(np.array((0.21, -0.03)), math.radians(-25), FEET) == "left"
+    assert choose_foot(np.array((0.21, 0.03)), math.radians(25), FEET) == "right"
+
+
+def _inside(points: np.ndarray, corners: np.ndarray, margin: float) -> np.ndarray:
+    """Which points lie inside the rectangle ``corners`` grown by ``margin`` (local-coordinate test)."""
+    origin, ex, ey = corners[0], corners[1] - corners[0], corners[3] - corners[0]
+    lx, ly = np.linalg.norm(ex), np.linalg.norm(ey)
+    a, b = (points - origin) @ (ex / lx), (points - origin) @ (ey / ly)
+    return (a > -margin) & (a < lx + margin) & (b > -margin) & (b < ly + margin)
+
+
+def _boundary(corners: np.ndarray, n: int = 40) -> np.ndarray:
+    ends = zip(corners, np.roll(corners, -1, 0), strict=True)
+    return np.vstack([c0 + np.linspace(0, 1, n)[:, None] * (c1 - c0) for c0, c1 in ends])
+
+
+@pytest.mark.parametrize("direction_deg", [-30.0, -10.0, 0.0, 15.0, 30.0])
+@pytest.mark.parametrize("ball_y", [-0.095, -0.055, -0.02, 0.015])
+def test_planned_kick_foot_stays_clear_of_the_support_foot(direction_deg, ball_y):
+    """Along the whole single-support trajectory the turned kick footprint keeps 5 mm from the support sole
+    (sampled boundary points, a test independent of the planner's separating-axis test)."""
+    direction = math.radians(direction_deg)
+    ball = np.array((0.25, ball_y))
+    foot = choose_foot(ball, direction, FEET)
+    support = "left" if foot == "right" else "right"
+    def plan_for(foot, support):
+        return KickPlan(foot, np.array((*FEET[foot], 0.0)), ball, direction, 2.0, np.array((0.0, FEET[foot][1], 0.2)),
+                        KickTiming(), 1.3, support_xy=FEET[support])
+
+    plan = plan_for(foot, support)
+    if not plan.reachable:  # then the other foot cannot take it either (the robot would have to step)
+        assert not plan_for(support, foot).reachable
+        return
+    support_box = sole_footprint(support, FEET[support], 0.0)
+    for t in np.linspace(plan.t_lift + 0.05, plan.t_placed - 0.05, 200):
+        pos, _, _, yaw, _ = plan.foot_reference(t)
+        kick_box = sole_footprint(foot, pos[:2], yaw)
+        assert not _inside(_boundary(kick_box), support_box, 0.005).any(), (t, plan.phase(t))
+        assert not _inside(_boundary(support_box), kick_box, 0.005).any(), (t, plan.phase(t))
+
+
+@pytest.mark.parametrize("direction_deg", [-30.0, 0.0, 30.0])
+@pytest.mark.parametrize("foot", ["left", "right"])
+def test_balls_at_the_nominal_spots_are_kickable_in_every_protocol_direction(direction_deg, foot):
+    side = 1.0 if foot == "left" else -1.0
+    ball = np.array((0.25, side * 0.055))
+    chosen = choose_foot(ball, math.radians(direction_deg), FEET)
+    support = "left" if chosen == "right" else "right"
+    plan = KickPlan(chosen, np.array((*FEET[chosen], 0.0)), ball, math.radians(direction_deg), 2.0,
+                    np.array((0.0, FEET[chosen][1], 0.2)), KickTiming(), 1.3, support_xy=FEET[support])
+    assert plan.reachable, (chosen, plan.clearance)
 
 
 def test_wbosc_controllers_are_registered():
