@@ -1,14 +1,17 @@
 """Kick planning: which foot, the phases, and a smooth kick-foot trajectory that sends the ball where asked.
 
 Phases (durations [s] in ``KickTiming``): shift the weight onto the support foot (double support), lift and
-retract the kick foot, swing through the ball, wrap up (decelerate), return the foot and put it down,
-shift back to double support.
+retract the kick foot, swing (accelerate to the strike speed), strike (a straight line at constant speed
+along the target direction, from ``PRE_CONTACT`` before the ball to ``FOLLOW_THROUGH`` past it), wrap up
+(decelerate), return the foot and put it down, shift back to double support.
 
-The trajectory is piecewise cubic Hermite through key poses (continuous position and velocity). At contact
-the front face of the kick foot meets the ball on the side opposite the target, moving along the target
-direction with the speed that carries the ball the commanded distance under the rolling model
-(v_ball = √(2·a·d), v_foot = v_ball / ``transfer``). The plan is remade when the ball estimate moves before
-the swing starts. Contact points the leg cannot reach are pulled back into reach (``reachable`` says so).
+The trajectory is piecewise cubic Hermite through key poses (continuous position and velocity). The front
+face of the kick foot meets the ball on the side opposite the target during the strike, so the contact
+speed does not depend on exactly when the (lagging) foot arrives. The strike speed comes from the kick
+calibration (``KickCalibration``: measured rest distance vs strike speed) for the commanded distance.
+The plan is remade when the ball estimate moves before the swing starts. Contact points the leg cannot reach
+are pulled back into reach, and ``reachable`` is False when the kick foot cannot keep clear of the support
+foot either.
 """
 
 from __future__ import annotations
@@ -18,17 +21,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nao_kick_env.ball import speed_for_distance
 from nao_kick_env.robot import nao_v5 as nao
 
 LEG_REACH = 0.195  # [m] hip-to-ankle distance the leg can reach (thigh + tibia = 0.2029, minus margin)
-TOE_X = 0.105  # [m] front face of the upper foot box, sole frame
-FACE_Y = nao.SOLE_CENTER_Y_OUTBOARD  # [m] the upper box is centred this far outboard
-CONTACT_HEIGHT = 0.022  # [m] sole height at contact: the front face (sole + 0.02…0.06 m) spans the ball centre
+TOE_X = nao.SOLE_CENTER_X + nao.SOLE_SIZE[0] / 2  # [m] the foot's flat front face, sole frame
+FACE_Y = nao.SOLE_CENTER_Y_OUTBOARD  # [m] the upper foot box is centred this far outboard
+CONTACT_HEIGHT = 0.022  # [m] sole height at contact: the front face (sole + 0…0.06 m) spans the ball centre
+RETRACT_BACK = 0.06  # [m] the kick sole is drawn back this far behind its start along the kick direction
+RETRACT_HEIGHT = 0.045  # [m] sole height when drawn back
+PRE_CONTACT = 0.04  # [m] the strike starts this far before the contact point
+FOLLOW_THROUGH = 0.05  # [m] the strike goes on this far past the contact point
 REPLAN_DISTANCE = 0.02  # [m] ball estimate change that triggers a new plan before the swing
-FACE_HALF_WIDTH = 0.026  # [m] half-width of the front face the ball may touch (0.036 minus a 10 mm edge)
+FACE_HALF_WIDTH = 0.026  # [m] half-width of the face the ball may touch (the upper box's 0.036, 10 mm edges)
 FEET_GAP = 0.008  # [m] the least gap between the soles' footprints while the kick foot is in the air
-APPROACH = 0.04  # [m] the kick foot arrives at the ball along the target direction over at least this
 CLEARANCE_SAMPLES = 60  # trajectory samples checked for the feet's clearance
 
 
@@ -74,47 +79,63 @@ class KickPlan:
     and yaw; ``phase(t)`` names the phase; ``single_support(t)`` says whether the kick foot is off the ground."""
 
     def __init__(self, foot: str, sole_start: np.ndarray, ball_xy: np.ndarray, direction: float, distance: float,
-                 hip: np.ndarray, timing: KickTiming, transfer: float, support_xy: np.ndarray) -> None:
-        self.foot, self.timing, self.transfer = foot, timing, transfer
+                 hip: np.ndarray, timing: KickTiming, foot_speed: float, support_xy: np.ndarray) -> None:
+        self.foot, self.timing = foot, timing
         self.sole_start = sole_start.copy()
         self.direction, self.distance = direction, distance
         self.ball_xy = ball_xy.copy()
-        T = timing
+        self.foot_speed = foot_speed
+        contact = contact_point(foot, ball_xy, direction, support_xy)
+        d = np.array((math.cos(direction), math.sin(direction)))
+        # reachability: the ankle above the contact point must be within leg reach of the hip
+        ankle_height = CONTACT_HEIGHT + nao.FOOT_HEIGHT
+        max_horizontal = math.sqrt(max(LEG_REACH**2 - (hip[2] - ankle_height) ** 2, 0.0))
+
+        def into_reach(xy: np.ndarray) -> np.ndarray:
+            horizontal = xy - hip[:2]
+            return xy if np.hypot(*horizontal) <= max_horizontal else (
+                hip[:2] + horizontal * (max_horizontal / np.hypot(*horizontal)))
+
+        def reach_along(xy: np.ndarray, length: float) -> float:
+            """How far [m] (≤ length) one can go from ``xy`` along d and stay within reach."""
+            w = xy - hip[:2]
+            wd = float(w @ d)
+            disc = wd * wd - float(w @ w) + max_horizontal**2
+            return min(length, max(0.0, -wd + math.sqrt(disc))) if disc > 0 else 0.0
+
+        in_reach = bool(np.hypot(*(contact - hip[:2])) <= max_horizontal)
+        contact = into_reach(contact)
+        self.contact = contact
+        through = contact + reach_along(contact, FOLLOW_THROUGH) * d  # cut short where the leg ends
+        T, v = timing, foot_speed
         self.t_lift = T.shift
         self.t_retracted = self.t_lift + T.lift
-        self.t_contact = self.t_retracted + T.swing
-        self.t_wrapped = self.t_contact + T.wrap
+        self.t_strike = self.t_retracted + T.swing
+        self.t_contact = self.t_strike + PRE_CONTACT / v
+        self.t_through = self.t_contact + float(np.hypot(*(through - contact))) / v
+        self.t_wrapped = self.t_through + T.wrap
         self.t_recovered = self.t_wrapped + T.recover
         self.t_placed = self.t_recovered + T.place
         self.t_done = self.t_placed + T.unshift
-        d = np.array((math.cos(direction), math.sin(direction)))
-        contact = contact_point(foot, ball_xy, direction, support_xy)
-        # reachability: the ankle above the contact point must be within leg reach of the hip
-        ankle_height = CONTACT_HEIGHT + nao.FOOT_HEIGHT
-        horizontal = contact - hip[:2]
-        max_horizontal = math.sqrt(max(LEG_REACH**2 - (hip[2] - ankle_height) ** 2, 0.0))
-        in_reach = bool(np.hypot(*horizontal) <= max_horizontal)
-        if not in_reach:
-            contact = hip[:2] + horizontal * (max_horizontal / np.hypot(*horizontal))
-        self.contact = contact
-        self.foot_speed = speed_for_distance(distance) / transfer
         start = sole_start
         self._key_poses = {
             "start": start.copy(),
-            "retract": np.array((*(start[:2] - 0.06 * d), 0.045)),
-            "contact": np.array((*contact, CONTACT_HEIGHT)),
-            "through": np.array((*(contact + 0.05 * d), CONTACT_HEIGHT + 0.02)),
+            "retract": np.array((*(start[:2] - RETRACT_BACK * d), RETRACT_HEIGHT)),
+            "pre": np.array((*(contact - PRE_CONTACT * d), CONTACT_HEIGHT)),
+            "through": np.array((*through, CONTACT_HEIGHT)),
+            # a constant deceleration from the strike speed stops v·wrap/2 further on (if within reach)
+            "stop": np.array((*(through + reach_along(through, 0.5 * v * T.wrap) * d), CONTACT_HEIGHT + 0.02)),
             "above": np.array((start[0], start[1], 0.03)),
         }
         self._build_segments()
-        # the foot turns while it moves: push the retract and follow-through poses outboard until the whole
-        # path keeps the kick footprint clear of the support sole
+        # the foot turns while it moves: push the retract and stop poses outboard until the whole path keeps
+        # the kick footprint clear of the support sole (the strike line itself was chosen clear)
         side = 1.0 if foot == "left" else -1.0
         for _ in range(20):
             t_worst, self.clearance = self._worst_clearance(support_xy)
             if self.clearance >= 0.0:
                 break
-            self._key_poses["retract" if t_worst < self.t_contact else "through"][1] += side * 0.005
+            self._key_poses["retract" if t_worst < self.t_contact else "stop"][1] += side * 0.005
             self._build_segments()
         self.reachable = in_reach and self.clearance >= 0.0
 
@@ -123,9 +144,10 @@ class KickPlan:
         v_hit = np.array((*(self.foot_speed * np.array((math.cos(self.direction), math.sin(self.direction)))), 0.0))
         self.segments = [
             HermiteSegment(self.t_lift, self.t_retracted, k["start"], k["retract"], zero, zero),
-            HermiteSegment(self.t_retracted, self.t_contact, k["retract"], k["contact"], zero, v_hit),
-            HermiteSegment(self.t_contact, self.t_wrapped, k["contact"], k["through"], v_hit, zero),
-            HermiteSegment(self.t_wrapped, self.t_recovered, k["through"], k["above"], zero, zero),
+            HermiteSegment(self.t_retracted, self.t_strike, k["retract"], k["pre"], zero, v_hit),
+            HermiteSegment(self.t_strike, self.t_through, k["pre"], k["through"], v_hit, v_hit),  # a straight line
+            HermiteSegment(self.t_through, self.t_wrapped, k["through"], k["stop"], v_hit, zero),
+            HermiteSegment(self.t_wrapped, self.t_recovered, k["stop"], k["above"], zero, zero),
             HermiteSegment(self.t_recovered, self.t_placed, k["above"], k["start"], zero, zero),
         ]
 
@@ -140,9 +162,9 @@ class KickPlan:
         return worst
 
     def phase(self, t: float) -> str:
-        for name, end in (("shift", self.t_lift), ("lift", self.t_retracted), ("swing", self.t_contact),
-                          ("wrap", self.t_wrapped), ("recover", self.t_recovered), ("place", self.t_placed),
-                          ("unshift", self.t_done)):
+        for name, end in (("shift", self.t_lift), ("lift", self.t_retracted), ("swing", self.t_strike),
+                          ("strike", self.t_through), ("wrap", self.t_wrapped), ("recover", self.t_recovered),
+                          ("place", self.t_placed), ("unshift", self.t_done)):
             if t < end:
                 return name
         return "done"
@@ -227,9 +249,9 @@ def contact_point(foot: str, ball_xy: np.ndarray, direction: float, support_xy: 
     base = ball_xy - (nao.BALL_RADIUS + TOE_X) * d  # the sole frame if the ball touched the face at s = 0
     for s in np.linspace(FACE_Y, FACE_Y - FACE_HALF_WIDTH, 14):  # s: touch point outboard of the sole frame
         sole = base - s * side * u
-        # the foot arrives along the direction: clear over the last APPROACH metres too
-        approach = (sole - lam * d for lam in (0.0, APPROACH / 2, APPROACH))
-        if min(feet_clearance(foot, p, direction, support_xy) for p in approach) >= 0.0:
+        # the whole straight strike must be clear
+        strike = (sole + lam * d for lam in np.linspace(-PRE_CONTACT, FOLLOW_THROUGH, 4))
+        if min(feet_clearance(foot, p, direction, support_xy) for p in strike) >= 0.0:
             break
     return sole
 

@@ -22,6 +22,7 @@ from controllers.registry import register_controller
 from controllers.tasks import FrameTask, OrientationTask, PostureTask
 from controllers.wbosc import WboscSolution, solve
 from nao_kick_env.action import LOWER, UPPER, targets_to_action
+from nao_kick_env.ball import speed_for_distance
 from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.robot import nao_v5 as nao
 from nao_kick_env.robot.lola import LOLA_JOINTS
@@ -218,7 +219,8 @@ class WboscKickController:
         hip[0] += SUPPORT_COM_X - self.dyn.com[0]  # where the hip will be on one leg (CoM moved, crouched)
         hip[2] -= CROUCH
         return KickPlan(foot, self._feet_start[foot], ball, direction, float(distance), hip,
-                        self.config.timing, self.config.transfer, feet_xy[support])
+                        self.config.timing, speed_for_distance(float(distance)) / self.config.transfer,
+                        feet_xy[support])
 
 
 @register_controller("wbosc-cmm", "WBOSC kick, centroidal-momentum balance, black-box interface")

@@ -9,7 +9,6 @@ import pytest
 
 from controllers import CONTROLLERS, make_controller
 from controllers.kick_planner import TOE_X, KickPlan, KickTiming, choose_foot, sole_footprint
-from nao_kick_env.ball import speed_for_distance
 from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.robot import nao_v5 as nao
 from nao_kick_env.scenario import KickTask
@@ -17,7 +16,7 @@ from nao_kick_env.scenario import KickTask
 
 def _plan(direction=0.2, distance=2.0, ball=(0.27, -0.05)):
     return KickPlan("right", np.array((0.0, -0.05, 0.0)), np.array(ball), direction, distance,
-                    np.array((0.0, -0.05, 0.20)), KickTiming(), transfer=1.3,
+                    np.array((0.0, -0.05, 0.20)), KickTiming(), foot_speed=0.7,
                     support_xy=np.array((0.0, 0.05)))
 
 
@@ -35,7 +34,7 @@ def test_contact_meets_the_ball_along_the_target_direction_at_the_planned_speed(
     pos, vel, _, yaw, _ = plan.foot_reference(plan.t_contact - 1e-9)
     d = np.array((math.cos(0.2), math.sin(0.2)))
     np.testing.assert_allclose(vel[:2] / np.linalg.norm(vel[:2]), d, atol=1e-6)
-    assert np.linalg.norm(vel[:2]) == pytest.approx(speed_for_distance(2.0) / 1.3, rel=1e-6)
+    assert np.linalg.norm(vel[:2]) == pytest.approx(0.7, rel=1e-6)
     assert yaw == pytest.approx(0.2)
     face = pos[:2] + TOE_X * d  # the front face centre (up to the outboard offset) touches the ball
     assert abs(np.dot(plan.ball_xy - face, d) - nao.BALL_RADIUS) < 0.01

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -68,6 +69,27 @@ def test_ball_rolled_at_two_metres_per_second_decelerates_like_carpet():
     decel = -np.polyfit(times[rolling], speeds[rolling], 1)[0]
     assert 0.2 <= decel <= 0.4, f"deceleration {decel:.3f} m/s²"
     assert decel == pytest.approx(ROLLING_DECELERATION, rel=0.15), "ball.ROLLING_DECELERATION disagrees with the sim"
+
+
+@pytest.mark.parametrize("drop_height", [0.1, 0.3])
+def test_ball_dropped_on_the_carpet_rebounds_with_the_foam_restitution(drop_height):
+    """Coefficient of restitution 0.4–0.5 (mjcf.BALL_DAMPING_RATIO; lower at slower impacts, as a foam ball's).
+    A contact time constant close to the physics step made the rebound depend on one step's penetration and
+    created energy (e ≈ 1.3 from 0.3 m)."""
+    sim = NaoSim(TIMING_PRESETS["v5"])
+    sim.reset()
+    joint = sim.model.joint("ball")
+    start = (*(sim.torso_position()[:2] + np.array((1.0, 0.0))), nao.BALL_RADIUS + drop_height)
+    sim.data.qpos[joint.qposadr[0]:joint.qposadr[0] + 3] = start
+    sim.data.qvel[joint.dofadr[0]:joint.dofadr[0] + 6] = 0.0
+    vz = []
+    for _ in range(round(0.6 / sim.model.opt.timestep)):
+        mujoco.mj_step(sim.model, sim.data)
+        vz.append(sim.data.qvel[joint.dofadr[0] + 2])
+    vz = np.array(vz)
+    impact = int(np.argmin(vz))
+    restitution = vz[impact:].max() / -vz[impact]
+    assert 0.35 <= restitution <= 0.6, f"restitution {restitution:.3f}"
 
 
 def test_rest_position_model():

@@ -52,7 +52,7 @@
                   <inertial pos="0.02542 0.0033 -0.03239" mass="0.17184" fullinertia="8.72911e-05 0.000353024 0.000412846 8.71925e-06 -2.10563e-06 3.73459e-07"/>
                   <joint name="LAnkleRoll" axis="1 0 0" range="-0.397761 0.768992" armature="0.00405217" damping="0.05"/>
                   <geom name="l_sole" type="box" size="0.08 0.044 0.01" class="foot" contype="5" conaffinity="10" pos="0.03 0.0056 -0.03511"/>
-                  <geom name="l_foot_upper" type="box" size="0.0675 0.036 0.02" class="foot" contype="5" conaffinity="10" pos="0.0375 0.0056 -0.005"/>
+                  <geom name="l_foot_upper" type="box" size="0.07 0.036 0.02" class="foot" contype="5" conaffinity="10" pos="0.04 0.0056 -0.005"/>
                   <site name="l_sole" pos="0 0 -0.04511" quat="1 0 0 0" size="0.005" group="4"/>
                   <site name="LFsrFL" type="box" pos="0.075075 0.0372 -0.04511" size="0.054925 0.0328 0.012" group="5" rgba="1 0.5 0 0.3"/>
                   <site name="LFsrFR" type="box" pos="0.075075 -0.0328 -0.04511" size="0.054925 0.0372 0.012" group="5" rgba="1 0.5 0 0.3"/>
@@ -85,7 +85,7 @@
                   <inertial pos="0.02542 -0.0033 -0.03239" mass="0.17184" fullinertia="8.71513e-05 0.000352156 0.000412125 -8.53992e-06 -2.35184e-06 -4.81708e-07"/>
                   <joint name="RAnkleRoll" axis="1 0 0" range="-0.768992 0.397761" armature="0.00405217" damping="0.05"/>
                   <geom name="r_sole" type="box" size="0.08 0.044 0.01" class="foot" contype="9" conaffinity="6" pos="0.03 -0.0056 -0.03511"/>
-                  <geom name="r_foot_upper" type="box" size="0.0675 0.036 0.02" class="foot" contype="9" conaffinity="6" pos="0.0375 -0.0056 -0.005"/>
+                  <geom name="r_foot_upper" type="box" size="0.07 0.036 0.02" class="foot" contype="9" conaffinity="6" pos="0.04 -0.0056 -0.005"/>
                   <site name="r_sole" pos="0 0 -0.04511" quat="1 0 0 0" size="0.005" group="4"/>
                   <site name="RFsrFL" type="box" pos="0.075075 0.0328 -0.04511" size="0.054925 0.0372 0.012" group="5" rgba="1 0.5 0 0.3"/>
                   <site name="RFsrFR" type="box" pos="0.075075 -0.0372 -0.04511" size="0.054925 0.0328 0.012" group="5" rgba="1 0.5 0 0.3"/>

@@ -84,7 +84,8 @@
       <freejoint name="ball"/>
       <geom name="ball" type="sphere" size="0.05" mass="0.044"
             material="ball" condim="6" priority="1" friction="0.7 0.005 0.0021"
-            contype="2" conaffinity="3" solref="0.005 0.3"/>
+            contype="2" conaffinity="3"
+            solref="0.015 0.3"/>
     </body>
   </worldbody>
   <sensor>

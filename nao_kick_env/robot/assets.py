@@ -18,7 +18,7 @@ from nao_kick_env.robot import nao_v5 as nao
 from nao_kick_env.robot.urdf import urdf_xml
 
 SCENES = ("scene", "scene_kick", "scene_stand")
-MODEL_VERSION = "1.0.0"
+MODEL_VERSION = "1.1.0"
 MODEL_DATE = _dt.date(2026, 12, 12)
 
 
@@ -131,6 +131,12 @@ def _changelog() -> str:
     return f"""# Changelog
 
 ## [{MODEL_VERSION}] - {MODEL_DATE.isoformat()}
+- The upper foot box reaches forward to the sole's front (x = 0.11 m, was 0.105 m): one flat toe face. The
+  protruding sole touched a kicked ball first with its top edge, below the ball's equator, and chipped it.
+- Ball contact time constant 0.005 s → 0.015 s: the rebound no longer depends on one physics step's
+  penetration (a ball dropped from 0.3 m came back faster than it fell, e ≈ 1.3; now e ≈ 0.49).
+
+## [1.0.0] - 2026-12-12
 - First model generated from the parameter table: V5 H25 kinematics and inertia, coupled hip yaw-pitch,
   25 dcmotor servos in LoLA order, cameras, IMU, 8 FSRs, SPL field and ball scenes.
 """

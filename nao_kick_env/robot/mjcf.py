@@ -33,7 +33,11 @@ ROBOT_ROOT = "torso"
 KICK_SCENE_ROBOT_XY = (-2.0, 0.0)
 # Ball rolling friction [m] (MuJoCo condim 6); tuned so a rolling ball decelerates ≈ 0.3 m/s² (test_ball).
 BALL_ROLLING_FRICTION = 0.0021
-# Contact damping ratio of the foam ball (MuJoCo solref): 0.3 gives a coefficient of restitution ≈ 0.5 (assumed).
+# Contact time constant [s] and damping ratio of the foam ball (MuJoCo solref): a coefficient of restitution of
+# 0.4–0.5 (0.39 at 1.4 m/s, 0.49 at 2.4 m/s impact; assumed, test_physics). The time constant spans several
+# physics steps, so a strike is resolved over ≈ 10 ms; at 0.005 s one step's penetration decided the rebound,
+# which created energy (e ≈ 1.3).
+BALL_CONTACT_TIMECONST = 0.015
 BALL_DAMPING_RATIO = 0.3
 
 
@@ -48,15 +52,22 @@ class Primitive:
     name: str | None = None
 
 
+UPPER_FOOT_BACK_X = -0.03  # [m] back of the upper foot box, ankle frame
+
+
 def _foot(side: float, prefix: str) -> tuple[Primitive, ...]:
     length, width = nao.SOLE_SIZE
     cy = side * nao.SOLE_CENTER_Y_OUTBOARD
     sole_half_z = 0.01
+    front = nao.SOLE_CENTER_X + length / 2
     return (
         Primitive("box", (length / 2, width / 2, sole_half_z),
                   (nao.SOLE_CENTER_X, cy, -nao.FOOT_HEIGHT + sole_half_z), name=f"{prefix}_sole"),
-        # The upper foot: the part that meets a 100 mm ball, whose centre is 50 mm above the ground.
-        Primitive("box", (0.0675, 0.036, 0.02), (0.0375, cy, -0.005), name=f"{prefix}_foot_upper"),
+        # The upper foot: the part that meets a 100 mm ball, whose centre is 50 mm above the ground. Its front
+        # is flush with the sole's (one flat toe face, as the NAO's shell): a sole protruding ahead of it
+        # would touch the ball first with its top edge, below the ball's equator, and chip it upwards.
+        Primitive("box", (0.5 * (front - UPPER_FOOT_BACK_X), 0.036, 0.02),
+                  (0.5 * (front + UPPER_FOOT_BACK_X), cy, -0.005), name=f"{prefix}_foot_upper"),
     )
 
 
@@ -376,7 +387,8 @@ def scene_kick_xml(standing_height: float) -> str:
       <freejoint name="ball"/>
       <geom name="{BALL_GEOM}" type="sphere" size="{nao.BALL_RADIUS:.10g}" mass="{nao.BALL_MASS:.10g}"
             material="ball" condim="6" priority="1" friction="0.7 0.005 {BALL_ROLLING_FRICTION:.10g}"
-            contype="{_BIT_ENV}" conaffinity="{_BIT_ROBOT | _BIT_ENV}" solref="0.005 {BALL_DAMPING_RATIO:.10g}"/>
+            contype="{_BIT_ENV}" conaffinity="{_BIT_ROBOT | _BIT_ENV}"
+            solref="{BALL_CONTACT_TIMECONST:.10g} {BALL_DAMPING_RATIO:.10g}"/>
     </body>
   </worldbody>
   <sensor>
