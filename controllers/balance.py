@@ -6,6 +6,10 @@
   c̈ = ω²(c − p*) in x-y, with a PD on the CoM height.
 - ``CentroidalMomentumBalance`` (Orin & Goswami): desired centroidal momentum rate — linear
   m·(kp(c_ref − c) − kd·ċ), angular −k_ang·k_G — through the centroidal momentum matrix (h = A_G v).
+
+Both are momentum tasks (rows of A_G): the linear rows carry the balance law, and the angular momentum about
+roll and yaw is damped in both; pitch is left free by default, because a kick swing carries pitch momentum
+and regulating it makes the torso counter-rotate and slows the foot.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ import math
 import numpy as np
 
 from controllers.dynamics import NaoDynamics
-from controllers.tasks import ComTask, MomentumTask, Task
+from controllers.tasks import MomentumTask, Task
 
 GRAVITY = 9.81
 
@@ -31,13 +35,32 @@ def clip_to_polygon(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray
     return np.minimum(np.maximum(p, lo), hi)
 
 
+class _AngularDamping:
+    """Desired centroidal angular momentum rate −k·k_G about some axes (0 roll, 1 pitch, 2 yaw)."""
+
+    def __init__(self, k: float, axes: tuple[int, ...]) -> None:
+        if not set(axes) <= {0, 1, 2}:
+            raise ValueError(f"angular_axes must be among 0, 1, 2, got {axes}")
+        self.k = k
+        self.rows = tuple(3 + a for a in sorted(set(axes)))  # rows of the centroidal momentum
+
+    def rate(self, dyn: NaoDynamics) -> np.ndarray:
+        return -self.k * dyn.hg[list(self.rows)]
+
+
 class CapturePointBalance:
+    """The CoM law of the capture point; like ``CentroidalMomentumBalance`` it also damps the angular momentum
+    about ``angular_axes`` (roll and yaw by default; none: the plain LIPM controller), so the two differ in the
+    linear balance law only."""
+
     name = "capture_point"
 
-    def __init__(self, k_xi: float = 3.0, kp_z: float = 100.0, kd_z: float = 20.0) -> None:
+    def __init__(self, k_xi: float = 3.0, kp_z: float = 100.0, kd_z: float = 20.0, k_angular: float = 2.0,
+                 angular_axes: tuple[int, ...] = (0, 2)) -> None:
         self.k_xi = k_xi
-        self.task = ComTask("balance", axes=(0, 1, 2), kp=0.0, kd=0.0)
         self.kp_z, self.kd_z = kp_z, kd_z
+        self.angular = _AngularDamping(k_angular, angular_axes)
+        self.task = MomentumTask("balance", rows=(0, 1, 2, *self.angular.rows))
 
     def update(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
                polygon: tuple[np.ndarray, np.ndarray]) -> Task:
@@ -48,33 +71,30 @@ class CapturePointBalance:
         acc = np.empty(3)
         acc[:2] = omega**2 * (c[:2] - cop)
         acc[2] = self.kp_z * (com_height - c[2]) - self.kd_z * cd[2]
-        self.task.target = c.copy()
-        self.task.velocity_ref = dyn.Jcom @ dyn.v  # kd = 0: no damping term; the acceleration is all
-        self.task.acceleration_ref = acc
+        self.task.acceleration_ref = np.concatenate((dyn.mass * acc, self.angular.rate(dyn)))
         self.cop = cop
         return self.task
 
 
 class CentroidalMomentumBalance:
-    """``k_angular=None`` regulates the linear momentum only: a kicking leg's swing then need not be matched
-    by a counter-rotating torso (which a strict angular-momentum task forces), and a torso-upright task below
-    balance keeps the body straight."""
+    """Linear momentum always; the angular momentum about ``angular_axes`` (0 x roll, 1 y pitch, 2 z yaw) is
+    damped with ``k_angular``. A kick swing carries pitch momentum: regulating it forces the torso to
+    counter-rotate and slows the foot, so the default leaves pitch free and damps roll and yaw."""
 
     name = "centroidal_momentum"
 
-    def __init__(self, kp: float = 60.0, kd: float = 15.0, k_angular: float | None = 2.0) -> None:
-        self.kp, self.kd, self.k_angular = kp, kd, k_angular
-        self.task = MomentumTask("balance", rows=(0, 1, 2) if k_angular is None else tuple(range(6)))
+    def __init__(self, kp: float = 60.0, kd: float = 15.0, k_angular: float = 2.0,
+                 angular_axes: tuple[int, ...] = (0, 2)) -> None:
+        self.kp, self.kd = kp, kd
+        self.angular = _AngularDamping(k_angular, angular_axes)
+        self.task = MomentumTask("balance", rows=(0, 1, 2, *self.angular.rows))
 
     def update(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
                polygon: tuple[np.ndarray, np.ndarray]) -> Task:
         c, cd = dyn.com, dyn.com_velocity
         ref = np.array((*clip_to_polygon(reference_xy, *polygon), com_height))
         linear = dyn.mass * (self.kp * (ref - c) - self.kd * cd)
-        if self.k_angular is None:
-            self.task.acceleration_ref = linear
-        else:
-            self.task.acceleration_ref = np.concatenate((linear, -self.k_angular * dyn.hg[3:]))
+        self.task.acceleration_ref = np.concatenate((linear, self.angular.rate(dyn)))
         return self.task
 
 

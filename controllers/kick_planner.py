@@ -35,6 +35,7 @@ REPLAN_DISTANCE = 0.02  # [m] ball estimate change that triggers a new plan befo
 FACE_HALF_WIDTH = 0.026  # [m] half-width of the face the ball may touch (the upper box's 0.036, 10 mm edges)
 FEET_GAP = 0.008  # [m] the least gap between the soles' footprints while the kick foot is in the air
 CLEARANCE_SAMPLES = 60  # trajectory samples checked for the feet's clearance
+OUTBOARD_STEP, MAX_OUTBOARD_STEPS = 0.005, 8  # [m] key poses move outboard in these steps, at most 4 cm
 
 
 @dataclass(frozen=True)
@@ -86,6 +87,7 @@ class KickPlan:
         self.ball_xy = ball_xy.copy()
         self.foot_speed = foot_speed
         contact = contact_point(foot, ball_xy, direction, support_xy)
+        self.ball_on_face = abs(touch_offset(foot, ball_xy, direction, contact) - FACE_Y) <= FACE_HALF_WIDTH + 1e-9
         d = np.array((math.cos(direction), math.sin(direction)))
         # reachability: the ankle above the contact point must be within leg reach of the hip
         ankle_height = CONTACT_HEIGHT + nao.FOOT_HEIGHT
@@ -131,13 +133,13 @@ class KickPlan:
         # the foot turns while it moves: push the retract and stop poses outboard until the whole path keeps
         # the kick footprint clear of the support sole (the strike line itself was chosen clear)
         side = 1.0 if foot == "left" else -1.0
-        for _ in range(20):
+        for _ in range(MAX_OUTBOARD_STEPS):
             t_worst, self.clearance = self._worst_clearance(support_xy)
-            if self.clearance >= 0.0:
+            if self.clearance >= 0.0 or self.t_strike <= t_worst <= self.t_through:
                 break
-            self._key_poses["retract" if t_worst < self.t_contact else "stop"][1] += side * 0.005
+            self._key_poses["retract" if t_worst < self.t_strike else "stop"][1] += side * OUTBOARD_STEP
             self._build_segments()
-        self.reachable = in_reach and self.clearance >= 0.0
+        self.reachable = in_reach and self.clearance >= 0.0 and self.ball_on_face
 
     def _build_segments(self) -> None:
         k, zero = self._key_poses, np.zeros(3)
@@ -238,20 +240,37 @@ def feet_clearance(foot: str, sole_xy: np.ndarray, yaw: float, support_xy: np.nd
     return footprint_separation(kick, sole_footprint(support, np.asarray(support_xy)[:2], 0.0)) - FEET_GAP
 
 
+def touch_offset(foot: str, ball_xy: np.ndarray, direction: float, sole_xy: np.ndarray) -> float:
+    """Where [m] along the front face (outboard of the sole frame) the ball touches a sole at ``sole_xy``."""
+    d = np.array((math.cos(direction), math.sin(direction)))
+    side = 1.0 if foot == "left" else -1.0
+    return side * float((ball_xy - (nao.BALL_RADIUS + TOE_X) * d - sole_xy) @ np.array((-d[1], d[0])))
+
+
 def contact_point(foot: str, ball_xy: np.ndarray, direction: float, support_xy: np.ndarray) -> np.ndarray:
     """Kick-sole position (robot frame, xy [m]) at contact: the front face touches the ball on the side
     opposite the target direction [rad]. The face pushes the ball along its normal wherever it touches, so
     the touch point slides along the face (from its centre towards its inner edge) as far as needed to keep
-    the kick foot clear of the support sole at ``support_xy``; if no touch point is clear, the innermost."""
+    the kick foot clear of the support sole at ``support_xy``; if no touch point is, the foot is moved
+    outboard off the ball line until it is clear."""
     d = np.array((math.cos(direction), math.sin(direction)))
     u = np.array((-d[1], d[0]))  # left of the direction
     side = 1.0 if foot == "left" else -1.0
     base = ball_xy - (nao.BALL_RADIUS + TOE_X) * d  # the sole frame if the ball touched the face at s = 0
+    def strike_clearance(sole: np.ndarray) -> float:  # the whole straight strike must be clear
+        strike = (sole + lam * d for lam in np.linspace(-PRE_CONTACT, FOLLOW_THROUGH, 10))
+        return min(feet_clearance(foot, p, direction, support_xy) for p in strike)
+
     for s in np.linspace(FACE_Y, FACE_Y - FACE_HALF_WIDTH, 14):  # s: touch point outboard of the sole frame
         sole = base - s * side * u
-        # the whole straight strike must be clear
-        strike = (sole + lam * d for lam in np.linspace(-PRE_CONTACT, FOLLOW_THROUGH, 4))
-        if min(feet_clearance(foot, p, direction, support_xy) for p in strike) >= 0.0:
+        if strike_clearance(sole) >= 0.0:
+            return sole
+    # no touch point keeps the feet apart: move the foot outboard until it does (it will hit the ball
+    # off the face's centre line, or miss it, rather than the support foot)
+    outboard = np.array((0.0, side))
+    for _ in range(MAX_OUTBOARD_STEPS):
+        sole = sole + OUTBOARD_STEP * outboard
+        if strike_clearance(sole) >= 0.0:
             break
     return sole
 

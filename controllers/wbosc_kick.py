@@ -17,19 +17,24 @@ from controllers.balance import BALANCE_CONTROLLERS
 from controllers.dynamics import NaoDynamics
 from controllers.estimation import StateEstimator
 from controllers.interfaces import BlackBoxInterface, IntegrationInterface, ServoGains
+from controllers.kick_calibration import KickCalibration, default_calibration_path
 from controllers.kick_planner import REPLAN_DISTANCE, KickPlan, KickTiming, choose_foot
 from controllers.registry import register_controller
 from controllers.tasks import FrameTask, OrientationTask, PostureTask
 from controllers.wbosc import WboscSolution, solve
 from nao_kick_env.action import LOWER, UPPER, targets_to_action
-from nao_kick_env.ball import speed_for_distance
 from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.robot import nao_v5 as nao
 from nao_kick_env.robot.lola import LOLA_JOINTS
+from nao_kick_env.scenario import KickScenario
 
+NOMINAL_SPOT_X = KickScenario().kick_spot_x  # [m] the calibration's ball offsets are measured from here
+DIRECTION_SLACK_DEG = 8.0  # [deg] how far the kick may turn from the commanded direction to fit the feet
+DIRECTION_STEP_DEG = 2.0  # [deg] steps of that search
 SUPPORT_MARGIN = 0.015  # [m] the desired CoP stays this far inside the sole
 CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
-SUPPORT_COM_X = 0.035  # [m] CoM reference ahead of the support ankle on one leg (inside the sole)
+SUPPORT_COM_X = 0.065  # [m] CoM reference ahead of the support ankle on one leg (inside the sole): the hip
+# moves forward with it and gives the kick leg reach
 
 
 @dataclass(frozen=True)
@@ -39,7 +44,9 @@ class WboscConfig:
     balance_first: bool = True
     balance_enabled: bool = True  # False: no balance task (the push experiment's "balance off")
     timing: KickTiming = field(default_factory=KickTiming)
-    transfer: float = 1.3  # ball speed / foot speed at contact (calibrated by bench/kick_calibration.py)
+    strike_speed: float | None = None  # [m/s] fixed strike speed; None: from the kick calibration
+    aim_correction: bool = True  # aim against the calibration's mean direction offset of the kick foot
+    calibration_path: str | None = None  # None: the shipped calibration of this balance controller
     kick_gains: tuple[float, float] = (400.0, 40.0)
     posture_gains: tuple[float, float] = (60.0, 12.0)
     torso_gains: tuple[float, float] | None = None  # e.g. (20, 6): a torso-upright task (off: it destabilized)
@@ -82,6 +89,9 @@ class WboscKickController:
         self.soles = {"left": self.dyn.frame_id("l_sole"), "right": self.dyn.frame_id("r_sole")}
         self.hips = {"left": self.dyn.frame_id("LThigh"), "right": self.dyn.frame_id("RThigh")}
         self._slices = {k: slice(*v) for k, v in env.observation_structure.items()}
+        needs_calibration = self.config.strike_speed is None or self.config.aim_correction
+        path = self.config.calibration_path or default_calibration_path(self.config.balance)
+        self.calibration = KickCalibration.load(path) if needs_calibration else None
         n = env.action_space.shape[0]
         self._stiffness_action = np.ones(n - len(LOLA_JOINTS)) if env.control_stiffness else None
 
@@ -209,17 +219,36 @@ class WboscKickController:
         return q, v
 
     def _make_plan(self, o: dict[str, np.ndarray], keep_foot: bool = False) -> KickPlan:
+        """The kick plan for the ball estimate and the command. Where the feet cannot take the commanded
+        direction (an outward kick would need the kick foot across the support foot), the direction is
+        turned towards straight ahead, up to ``DIRECTION_SLACK_DEG``, until they can."""
         ball = o["ball_position"].copy()
         cos_d, sin_d, distance = o["command"]
-        direction = math.atan2(sin_d, cos_d)
+        commanded = math.atan2(sin_d, cos_d)
+        speed = (self.config.strike_speed if self.config.strike_speed is not None
+                 else self.calibration.strike_speed(float(distance), float(ball[0] - NOMINAL_SPOT_X)))
+        step = math.radians(DIRECTION_STEP_DEG) * (1.0 if commanded < 0 else -1.0)
+        turns = [k * step for k in range(int(DIRECTION_SLACK_DEG / DIRECTION_STEP_DEG) + 1)
+                 if abs(k * step) <= abs(commanded) + 1e-9]
+        first = None
+        for turn in turns:
+            plan = self._plan_for(ball, commanded + turn, float(distance), speed, keep_foot)
+            first = first or plan
+            if plan.reachable:
+                return plan
+        return first
+
+    def _plan_for(self, ball: np.ndarray, direction: float, distance: float, speed: float,
+                  keep_foot: bool) -> KickPlan:
         feet_xy = {side: p[:2] for side, p in self._feet_start.items()}
         foot = self.plan.foot if keep_foot else choose_foot(ball, direction, feet_xy)
         support = "right" if foot == "left" else "left"
+        if self.config.aim_correction:
+            direction -= math.radians(self.calibration.aim_offset_deg(foot))
         hip = self.dyn.frame_pose(self.hips[foot]).translation.copy()
         hip[0] += SUPPORT_COM_X - self.dyn.com[0]  # where the hip will be on one leg (CoM moved, crouched)
         hip[2] -= CROUCH
-        return KickPlan(foot, self._feet_start[foot], ball, direction, float(distance), hip,
-                        self.config.timing, speed_for_distance(float(distance)) / self.config.transfer,
+        return KickPlan(foot, self._feet_start[foot], ball, direction, distance, hip, self.config.timing, speed,
                         feet_xy[support])
 
 

@@ -8,6 +8,7 @@
     nao-kick vision fit-model                 # refit models/vision/vision_model.json
     nao-kick bench wbosc | interfaces | push
     nao-kick identify-servos  # refit models/wbosc/servo_gains.json
+    nao-kick calibrate-kick   # remeasure models/wbosc/kick_calibration_{cmm,cp}.json
     nao-kick model            # regenerate models/nao from the parameter table
 """
 
@@ -136,6 +137,17 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from controllers.kick_calibration import DEFAULT_SPEEDS, calibrate_kick, default_calibration_path
+
+    for balance in args.balance:
+        cal = calibrate_kick(tuple(args.speeds or DEFAULT_SPEEDS), balance=balance, workers=args.workers)
+        path = cal.save(args.out or default_calibration_path(balance))
+        print(f"wbosc-{balance}: strongest kick {cal.max_distance():.2f} m at the nominal spot; aim offsets "
+              + ", ".join(f"{f} {o:+.1f}°" for f, o in cal.direction_offsets_deg.items()) + f"; wrote {path}")
+    return 0
+
+
 def _cmd_record(args: argparse.Namespace) -> int:
     from controllers.keyframe import record_keyframes
 
@@ -193,6 +205,13 @@ def build_parser() -> argparse.ArgumentParser:
     ide = sub.add_parser("identify-servos", help="identify the servo gains K, D for the black-box interface")
     ide.add_argument("--out", type=Path, default=None, help="output file (default: models/wbosc/servo_gains.json)")
     ide.set_defaults(func=_cmd_identify)
+
+    cal = sub.add_parser("calibrate-kick", help="measure rest distance vs strike speed of the WBOSC kick")
+    cal.add_argument("--balance", nargs="+", choices=("cmm", "cp"), default=["cmm", "cp"])
+    cal.add_argument("--speeds", type=float, nargs="+", default=None, help="strike speeds [m/s] (default 0.4…2.0)")
+    cal.add_argument("--workers", type=int, default=1, help="parallel processes")
+    cal.add_argument("--out", type=Path, default=None, help="output file (one balance only)")
+    cal.set_defaults(func=_cmd_calibrate)
 
     rec = sub.add_parser("record-keyframes", help="record the keyframe kick from the WBOSC at the nominal spot")
     rec.add_argument("--out", type=Path, default=None, help="output file (default: models/keyframes/kick_right.json)")

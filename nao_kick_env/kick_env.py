@@ -100,7 +100,8 @@ class NaoKickEnv(gym.Env, EzPickle):
     ## Episode End
     Terminates when the robot falls (torso below ``fall_height`` or tilted beyond ``fall_tilt_deg``) or the
     physics fails (``info["physics_error"]`` holds the reason). Truncates after ``episode_duration_s``.
-    Kick metrics (``is_success``, ``direction_error_deg``, ``ball_speed_mps``, ``ball_travel_m``,
+    Kick metrics (``is_success``, ``direction_error_deg``, ``direction_offset_deg`` (signed, + = left of the
+    target direction), ``ball_speed_mps``, ``ball_travel_m``,
     ``rest_distance_to_target_m``, ``fell``, ``time_to_contact_s``, ``ball_contacts``) are in ``info`` at every
     step; the rest point is extrapolated with the rolling model.
 

@@ -56,10 +56,12 @@ class KickTracker:
         dx, dy = rest_xy[0] - self.ball_start[0], rest_xy[1] - self.ball_start[1]
         travel = math.hypot(dx, dy)
         if travel >= MIN_TRAVEL_FOR_DIRECTION_M:
-            cos = (dx * self.direction_world[0] + dy * self.direction_world[1]) / travel
-            direction_error = math.degrees(math.acos(min(1.0, max(-1.0, cos))))
+            along = dx * self.direction_world[0] + dy * self.direction_world[1]
+            left = self.direction_world[0] * dy - self.direction_world[1] * dx
+            direction_offset = math.degrees(math.atan2(left, along))
+            direction_error = abs(direction_offset)
         else:
-            direction_error = 180.0
+            direction_offset, direction_error = None, 180.0
         rest_to_target = self.rest_to_target(rest_xy)
         success = (direction_error <= DIRECTION_TOLERANCE_DEG
                    and rest_to_target <= DISTANCE_TOLERANCE * self.task.distance
@@ -67,6 +69,7 @@ class KickTracker:
         return {
             "is_success": bool(success),
             "direction_error_deg": direction_error,
+            "direction_offset_deg": direction_offset,  # signed, + = left of the target direction; None: no travel
             "ball_speed_mps": self.peak_speed,
             "ball_travel_m": travel,
             "rest_distance_to_target_m": rest_to_target,

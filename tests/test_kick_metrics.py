@@ -38,6 +38,15 @@ def test_success_thresholds(angle, length, fell, success):
     assert tr.metrics(rest, fell)["is_success"] is success
 
 
+@pytest.mark.parametrize("offset_deg", [-25.0, -3.0, 4.0, 40.0])
+def test_direction_offset_is_signed_left_positive(offset_deg):
+    tr = _tracker(30.0, 2.0)  # target 30° left of the robot's x axis
+    angle = np.deg2rad(30.0 + offset_deg)
+    m = tr.metrics(1.5 * np.array((np.cos(angle), np.sin(angle))), fell=False)
+    assert m["direction_offset_deg"] == pytest.approx(offset_deg, abs=1e-9)
+    assert m["direction_error_deg"] == pytest.approx(abs(offset_deg), abs=1e-9)
+
+
 def test_touches_are_debounced_and_a_second_touch_voids():
     tr = _tracker()
     for t in (0.50, 0.502, 0.51, 0.55):  # chatter within one strike

@@ -1,0 +1,72 @@
+"""The kick calibration: inversion of the measured curve, validation, and the shipped file against the sim."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers.kick_calibration import KickCalibration, _kick_once, default_calibration_path
+
+
+def _calibration() -> KickCalibration:
+    speeds = [0.4, 0.8, 1.2, 1.6, 2.0]
+    return KickCalibration(
+        strike_speeds=speeds,
+        ball_offsets_x=[-0.1, 0.0],
+        rest_distances=[[0.3, 1.0, 2.0, 3.0, 4.0],  # rising all the way
+                        [0.3, 0.9, 1.5, 1.4, 1.0]],  # peaks at 1.2 m/s: faster only lags more
+        direction_offsets_deg={"left": -6.0, "right": 6.0},
+    )
+
+
+def test_strike_speed_inverts_the_measured_curve():
+    cal = _calibration()
+    assert cal.strike_speed(2.0, -0.1) == pytest.approx(1.2)
+    assert cal.strike_speed(2.5, -0.1) == pytest.approx(1.4)
+    assert cal.strike_speed(0.9, 0.0) == pytest.approx(0.8)
+
+
+def test_beyond_the_peak_the_strongest_strike_is_used_not_a_faster_one():
+    cal = _calibration()
+    assert cal.strike_speed(3.0, 0.0) == pytest.approx(1.2)  # the peak, not the 1.6/2.0 m/s lagging kicks
+    assert cal.max_distance(0.0) == pytest.approx(1.5) and cal.max_distance(-0.1) == pytest.approx(4.0)
+
+
+def test_between_ball_offsets_the_speed_is_interpolated_and_outside_clamped():
+    cal = _calibration()
+    assert cal.strike_speed(1.0, -0.05) == pytest.approx(0.5 * (0.8 + (0.8 + 0.4 * 0.1 / 0.6)))
+    assert cal.strike_speed(1.0, 0.3) == pytest.approx(cal.strike_speed(1.0, 0.0))
+
+
+@pytest.mark.parametrize("bad", [
+    {"strike_speeds": [1.0, 0.5]},
+    {"rest_distances": [[1.0, 2.0]]},
+    {"ball_offsets_x": [0.0, -0.1]},
+])
+def test_malformed_calibrations_are_rejected(bad):
+    fields = {"strike_speeds": [0.5, 1.0], "ball_offsets_x": [-0.1, 0.0], "rest_distances": [[0.3, 1.0], [0.2, 0.8]],
+              "direction_offsets_deg": {}} | bad
+    with pytest.raises(ValueError):
+        KickCalibration(**fields)
+
+
+def test_a_missing_calibration_names_the_command(tmp_path):
+    with pytest.raises(FileNotFoundError, match="calibrate-kick"):
+        KickCalibration.load(tmp_path / "none.json")
+
+
+def test_round_trip(tmp_path):
+    cal = _calibration()
+    assert KickCalibration.load(cal.save(tmp_path / "c.json")) == cal
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("balance", ["cmm", "cp"])
+def test_shipped_calibration_matches_the_simulator(balance):
+    """Re-measure one grid point per foot: the shipped file must describe today's kick (re-run
+    ``nao-kick calibrate-kick`` after changing the kick, the servos or the ball)."""
+    cal = KickCalibration.load(default_calibration_path(balance))
+    row, col = cal.ball_offsets_x.index(0.0), len(cal.strike_speeds) // 3
+    speed = cal.strike_speeds[col]
+    measured = np.mean([_kick_once((foot, 0.0, speed, balance, "v5"))[3] for foot in ("left", "right")])
+    assert measured == pytest.approx(cal.rest_distances[row][col], rel=1e-6)
