@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from controllers.balance import capture_point
+from controllers.balance import BALANCE_CONTROLLERS, capture_point
 from controllers.dynamics import NaoDynamics
 from controllers.interfaces import ServoGains, identify_servo_gains
 from controllers.tasks import ComTask, FrameTask, MomentumTask, OrientationTask, PostureTask, TaskError
@@ -140,6 +140,22 @@ def test_capture_point_of_a_robot_standing_still_is_the_com_projection(dyn):
     np.testing.assert_allclose(capture_point(dyn.com, dyn.com_velocity), dyn.com[:2], atol=1e-12)
     moving = capture_point(dyn.com, np.array((0.1, 0.0, 0.0)))
     assert moving[0] > dyn.com[0]
+
+
+@pytest.mark.parametrize("kind", ["cp", "cmm"])
+@pytest.mark.parametrize("axes", [(), (0, 2), (0, 1, 2)])
+def test_balance_damps_exactly_the_chosen_angular_momentum_axes(dyn, kind, axes):
+    """Both balance controllers: linear momentum rows always, and −k·h_G on the chosen angular axes only."""
+    q, v = _random_state(dyn, np.random.default_rng(3))
+    dyn.update(q, v)
+    balance = BALANCE_CONTROLLERS[kind](k_angular=2.0, angular_axes=axes)
+    polygon = (dyn.com[:2] - 0.05, dyn.com[:2] + 0.05)
+    task = balance.update(dyn, dyn.com[:2], float(dyn.com[2]), polygon)
+    rows = [0, 1, 2, *(3 + a for a in axes)]
+    np.testing.assert_array_equal(task.compute_jacobian(dyn), dyn.Ag[rows])
+    np.testing.assert_allclose(task.acceleration_ref[3:], -2.0 * dyn.hg[[3 + a for a in axes]])
+    with pytest.raises(ValueError, match="angular_axes"):
+        BALANCE_CONTROLLERS[kind](angular_axes=(3,))
 
 
 def test_task_gains_are_validated(dyn):

@@ -89,7 +89,9 @@ and the table disagree.
 5. Servos: MuJoCo `dcmotor` in position mode. The drive voltage is proportional to the position error and
    clamped at the supply, so the torque follows τ_stall·(1 − ω/ω₀) when saturated; the current limit
    (`forcerange`) is stiffness × τ_stall, set every control cycle.
-6. Ball: 100 mm, 44 g, rolling friction {mjcf.BALL_ROLLING_FRICTION} m → ≈ 0.3 m/s² rolling deceleration.
+6. Ball: 100 mm, 44 g, rolling friction {mjcf.BALL_ROLLING_FRICTION} m → ≈ 0.3 m/s² rolling deceleration;
+   contact solref ({mjcf.BALL_CONTACT_TIMECONST} s, {mjcf.BALL_DAMPING_RATIO}) → restitution ≈ 0.4–0.5 (assumed).
+   The foot's upper box is flush with the sole's front: one flat toe face meets the ball.
 
 ## Identified vs assumed
 Identified (public sources): masses, CoMs, inertias, kinematics, joint limits, gear ratios, stall torques and
