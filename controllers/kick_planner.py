@@ -9,7 +9,7 @@ The trajectory is piecewise cubic Hermite through key poses (continuous position
 face of the kick foot meets the ball on the side opposite the target during the strike, so the contact
 speed does not depend on exactly when the (lagging) foot arrives. The strike speed comes from the kick
 calibration (``KickCalibration``: measured rest distance vs strike speed) for the commanded distance.
-The plan is remade when the ball estimate moves before the swing starts. Contact points the leg cannot reach
+The plan is remade when the ball estimate moves before the foot lifts. Contact points the leg cannot reach
 are pulled back into reach, and ``reachable`` is False when the kick foot cannot keep clear of the support
 foot either.
 """
@@ -31,7 +31,7 @@ RETRACT_BACK = 0.06  # [m] the kick sole is drawn back this far behind its start
 RETRACT_HEIGHT = 0.045  # [m] sole height when drawn back
 PRE_CONTACT = 0.04  # [m] the strike starts this far before the contact point
 FOLLOW_THROUGH = 0.05  # [m] the strike goes on this far past the contact point
-REPLAN_DISTANCE = 0.02  # [m] ball estimate change that triggers a new plan before the swing
+REPLAN_DISTANCE = 0.02  # [m] ball estimate change that triggers a new plan before the foot lifts
 FACE_HALF_WIDTH = 0.026  # [m] half-width of the face the ball may touch (the upper box's 0.036, 10 mm edges)
 FEET_GAP = 0.008  # [m] the least gap between the soles' footprints while the kick foot is in the air
 CLEARANCE_SAMPLES = 60  # trajectory samples checked for the feet's clearance

@@ -114,7 +114,7 @@ class WboscKickController:
         plan = self.plan
         self.estimator.set_support(0 if plan.foot == "right" else 1)
         q, v = self._state(o)
-        if t < plan.t_retracted and o["ball_visible"][0] > 0 and \
+        if t < plan.t_lift and o["ball_visible"][0] > 0 and \
                 np.hypot(*(o["ball_position"] - plan.ball_xy)) > REPLAN_DISTANCE:
             self.plan = self._make_plan(o, keep_foot=True)
         delay = self.env.timing.command_delay * self.env.dt
