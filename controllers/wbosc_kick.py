@@ -53,8 +53,6 @@ class WboscConfig:
     torso_below_kick: bool = False  # the torso-upright task below the kick foot (else right below balance)
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
     predict_state: bool = True  # run the WBOSC on the state predicted for when the command takes effect
-    measurement_weight: float = 1.0  # 1: the WBOSC runs on the (predicted) measured state; < 1: on an internal
-    # model state, integrated from the solve's q̈ and pulled this fraction of the way to the measurement each cycle
     oracle_state: bool = False  # debugging only: use MuJoCo's true state instead of the estimate
 
     def __post_init__(self) -> None:
@@ -84,6 +82,10 @@ class WboscKickController:
                       if self.config.torso_gains is not None else None)
         self.posture = PostureTask(self.dyn, *self.config.posture_gains)
         self.posture.target = np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS])
+        self._gaze_camera = self.dyn.frame_id("CameraBottom_frame")
+        self._head = [LOLA_JOINTS.index("HeadYaw"), LOLA_JOINTS.index("HeadPitch")]
+        self._head_q = np.asarray(self.dyn.lola_q)[self._head]
+        self._head_limits = (LOWER[self._head], UPPER[self._head])
         self.kick_tasks = {side: FrameTask(f"kick_{side}", f"{side[0]}_sole", self.dyn, *self.config.kick_gains)
                            for side in ("left", "right")}
         self.soles = {"left": self.dyn.frame_id("l_sole"), "right": self.dyn.frame_id("r_sole")}
@@ -104,8 +106,8 @@ class WboscKickController:
         self._feet_start = {s: self.dyn.frame_pose(f).translation.copy() for s, f in self.soles.items()}
         self.com_height = float(self.dyn.com[2])
         self.plan = self._make_plan(o)
+        self._ball_seen = bool(o["ball_visible"][0] > 0)  # else the first plan is a guess: re-plan at first sight
         self.last_solution = None
-        self._model_state: tuple[np.ndarray, np.ndarray] | None = None
         self.failures = 0  # control cycles whose solve broke down
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -114,7 +116,10 @@ class WboscKickController:
         plan = self.plan
         self.estimator.set_support(0 if plan.foot == "right" else 1)
         q, v = self._state(o)
-        if t < plan.t_lift and o["ball_visible"][0] > 0 and \
+        if o["ball_visible"][0] > 0 and not self._ball_seen:  # first sight (a frame comes ≤ 33 ms after reset)
+            self._ball_seen = True
+            self.plan = self._make_plan(o)
+        elif t < plan.t_lift and o["ball_visible"][0] > 0 and \
                 np.hypot(*(o["ball_position"] - plan.ball_xy)) > REPLAN_DISTANCE:
             self.plan = self._make_plan(o, keep_foot=True)
         delay = self.env.timing.command_delay * self.env.dt
@@ -126,29 +131,23 @@ class WboscKickController:
             q = pin.integrate(self.dyn.model, q, v * delay + 0.5 * qdd * delay * delay)
             v = v + qdd * delay
             joints = q[self.dyn.lola_q]
-        beta = self.config.measurement_weight
-        if self._model_state is not None and beta < 1.0:
-            q_model, v_model = self._model_state
-            q = pin.interpolate(self.dyn.model, q_model, q, beta)
-            v = v_model + beta * (v - v_model)
-            joints = q[self.dyn.lola_q]
-        sol = self._solve_at(q, v, t)
+        ball = o["ball_position"] if o["ball_visible"][0] > 0 else self.plan.ball_xy
+        sol = self._solve_at(q, v, t, ball)
         self.last_solution = sol
-        if sol is not None:
-            dt = self.env.dt
-            self._model_state = (pin.integrate(self.dyn.model, q, v * dt + 0.5 * sol.qdd * dt * dt), v + sol.qdd * dt)
         if sol is None:  # the estimate or the solve broke down (a fall under way): hold the posture, stiff
             self.failures += 1
             return self._action(o["joint_position"])
         act = self.dyn.lola_v
         return self._action(self.interface.targets(joints, v[act], sol.torque, sol.qdd[act], self.env.dt))
 
-    def _solve_at(self, q: np.ndarray, v: np.ndarray, t: float) -> WboscSolution | None:
-        """The prioritized torques at state (q, v) and plan time t; ``None`` if the solve breaks down."""
+    def _solve_at(self, q: np.ndarray, v: np.ndarray, t: float, ball_xy: np.ndarray) -> WboscSolution | None:
+        """The prioritized torques at state (q, v) and plan time t, the head turned towards the ball estimate
+        ``ball_xy``; ``None`` if the solve breaks down."""
         plan = self.plan
         kick, support = plan.foot, ("right" if plan.foot == "left" else "left")
         single = plan.single_support(t)
         self.dyn.update(q, v)
+        self._look_at(ball_xy)
         middle = 0.5 * (self._feet_start["left"][:2] + self._feet_start["right"][:2])
         support_center = self._feet_start[support][:2] + np.array((SUPPORT_COM_X, 0.0))
         reference = plan.com_reference(t, support_center, middle)
@@ -187,6 +186,16 @@ class WboscKickController:
         except np.linalg.LinAlgError:
             return None
         return sol if np.isfinite(sol.torque).all() else None
+
+    def _look_at(self, ball_xy: np.ndarray) -> None:
+        """Posture targets of HeadYaw/HeadPitch that centre the ball in the bottom camera (the ball near the
+        feet is at the edge of its 61° × 48° view with the head straight)."""
+        camera = self.dyn.frame_pose(self._gaze_camera)
+        to_ball = camera.rotation.T @ (np.array((*ball_xy, nao.BALL_RADIUS)) - camera.translation)  # camera frame
+        yaw_error = math.atan2(to_ball[1], to_ball[0])
+        pitch_error = math.atan2(-to_ball[2], math.hypot(to_ball[0], to_ball[1]))  # + = the ball is below
+        target = self.posture.target
+        target[self._head] = np.clip(self.dyn.q[self._head_q] + (yaw_error, pitch_error), *self._head_limits)
 
     def _action(self, targets: np.ndarray) -> np.ndarray:
         action = targets_to_action(np.clip(targets, LOWER, UPPER)).astype(np.float32)

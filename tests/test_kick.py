@@ -133,6 +133,23 @@ def test_wbosc_kicks_a_ball_at_the_nominal_spot_straight_without_falling():
     assert info["direction_error_deg"] < 10.0
 
 
+def test_the_first_plan_from_an_unseen_ball_is_remade_with_a_free_foot_choice_at_first_sight():
+    """With camera vision the ball estimate is empty at reset; the foot must follow the ball once it is seen
+    (keeping the guessed foot sent right-side balls to the left foot)."""
+    env = NaoKickEnv(noise="none")
+    ctrl = make_controller("wbosc-cmm", env)
+    obs, info = env.reset(seed=0, options={"task": KickTask("right", np.array((0.25, -0.07)), 0.0, 1.5)})
+    blind = obs.copy()
+    sl = {k: slice(*v) for k, v in env.observation_structure.items()}
+    blind[sl["ball_visible"]] = 0.0
+    blind[sl["ball_position"]] = (0.25, 0.07)  # a stale estimate on the other side
+    ctrl.reset(blind, info)
+    assert ctrl.plan.foot == "left"
+    ctrl.act(obs)  # first sight of the ball on the right
+    assert ctrl.plan.foot == "right"
+    np.testing.assert_allclose(ctrl.plan.ball_xy, (0.25, -0.07), atol=1e-6)
+
+
 def test_keyframe_mirror_is_an_involution_and_keeps_the_symmetric_home():
     from controllers.keyframe import mirror
     from nao_kick_env.action import HOME
