@@ -1,6 +1,7 @@
 """``nao-kick bench push``: the seed report's balance experiment — standing on one foot, a ball strikes the torso.
 
-The WBOSC lifts the kick foot and holds it (the kick plan's lift phase is made long); 0.6 s into single support
+The WBOSC lifts the kick foot and holds it (the kick plan's lift phase is made long), the CoM above the support
+sole's centre (the kick itself puts it further forward, for reach); 0.6 s into single support
 the SPL ball (44 g) is thrown at the torso from the side of the support foot, at chest height, with speed v. A trial
 survives when the robot has not fallen 2 s after the strike. Balance on: the controller as shipped; balance off:
 the same controller without the balance task (joint posture and the lifted foot only). Seeds 0…n−1.
@@ -13,8 +14,11 @@ import numpy as np
 from controllers.kick_planner import KickTiming
 from controllers.wbosc_kick import WboscConfig, WboscKickController
 from nao_kick_env.kick_env import NaoKickEnv
+from nao_kick_env.robot import nao_v5 as nao
 from nao_kick_env.scenario import KickTask
 
+STANCE_COM_X = nao.SOLE_CENTER_X  # [m] standing on one foot: the CoM above the sole's centre (the kick
+# moves it forward for reach)
 STRIKE_AFTER_LIFT_S = 0.6
 OBSERVE_S = 2.0
 STRIKE_HEIGHT = 0.36  # [m] ball centre at chest height
@@ -26,7 +30,8 @@ def trial(speed: float, balance: bool, seed: int, balance_kind: str = "cmm", noi
     """True if the robot survives a strike at ``speed`` [m/s]."""
     timing = KickTiming(lift=STRIKE_AFTER_LIFT_S + OBSERVE_S + 1.0)
     env = NaoKickEnv(noise=noise, episode_duration_s=timing.shift + STRIKE_AFTER_LIFT_S + OBSERVE_S)
-    ctrl = WboscKickController(env, WboscConfig(balance=balance_kind, balance_enabled=balance, timing=timing))
+    ctrl = WboscKickController(env, WboscConfig(balance=balance_kind, balance_enabled=balance, timing=timing,
+                                                support_com_x=STANCE_COM_X))
     # the ball lies far away until it is thrown; the "kick" is never executed
     obs, info = env.reset(seed=seed, options={"task": KickTask("right", np.array((1.5, -0.3)), 0.0, 1.0)})
     ctrl.reset(obs, info)

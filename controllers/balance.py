@@ -7,9 +7,9 @@
 - ``CentroidalMomentumBalance`` (Orin & Goswami): desired centroidal momentum rate — linear
   m·(kp(c_ref − c) − kd·ċ), angular −k_ang·k_G — through the centroidal momentum matrix (h = A_G v).
 
-Both are momentum tasks (rows of A_G): the linear rows carry the balance law, and the angular momentum about
-roll and yaw is damped in both; pitch is left free by default, because a kick swing carries pitch momentum
-and regulating it makes the torso counter-rotate and slows the foot.
+Both are momentum tasks (rows of A_G): the linear rows carry the balance law, and the angular momentum is
+damped in both — except pitch while the kick leg swings (swing, strike, wrap-up), because the swing carries
+pitch momentum and regulating it makes the torso counter-rotate and slows the foot.
 """
 
 from __future__ import annotations
@@ -36,34 +36,39 @@ def clip_to_polygon(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray
 
 
 class _AngularDamping:
-    """Desired centroidal angular momentum rate −k·k_G about some axes (0 roll, 1 pitch, 2 yaw)."""
+    """Desired centroidal angular momentum rate −k·k_G about ``axes`` (0 roll, 1 pitch, 2 yaw); the
+    ``swing_free`` axes are released while the kick leg swings."""
 
-    def __init__(self, k: float, axes: tuple[int, ...]) -> None:
-        if not set(axes) <= {0, 1, 2}:
-            raise ValueError(f"angular_axes must be among 0, 1, 2, got {axes}")
+    def __init__(self, k: float, axes: tuple[int, ...], swing_free: tuple[int, ...]) -> None:
+        if not set(axes) <= {0, 1, 2} or not set(swing_free) <= {0, 1, 2}:
+            raise ValueError(f"angular_axes and swing_free_axes must be among 0, 1, 2, got {axes}, {swing_free}")
         self.k = k
-        self.rows = tuple(3 + a for a in sorted(set(axes)))  # rows of the centroidal momentum
+        self.rows = {False: tuple(3 + a for a in sorted(set(axes))),  # rows of the centroidal momentum
+                     True: tuple(3 + a for a in sorted(set(axes) - set(swing_free)))}
 
-    def rate(self, dyn: NaoDynamics) -> np.ndarray:
-        return -self.k * dyn.hg[list(self.rows)]
+    def tasks(self) -> dict[bool, MomentumTask]:
+        """The balance task when standing (False) and while the leg swings (True)."""
+        return {swinging: MomentumTask("balance", rows=(0, 1, 2, *rows)) for swinging, rows in self.rows.items()}
+
+    def rate(self, dyn: NaoDynamics, swinging: bool) -> np.ndarray:
+        return -self.k * dyn.hg[list(self.rows[swinging])]
 
 
 class CapturePointBalance:
-    """The CoM law of the capture point; like ``CentroidalMomentumBalance`` it also damps the angular momentum
-    about ``angular_axes`` (roll and yaw by default; none: the plain LIPM controller), so the two differ in the
-    linear balance law only."""
+    """The CoM law of the capture point; like ``CentroidalMomentumBalance`` it also damps the angular
+    momentum, so the two differ in the linear balance law only."""
 
     name = "capture_point"
 
     def __init__(self, k_xi: float = 6.0, kp_z: float = 100.0, kd_z: float = 20.0, k_angular: float = 2.0,
-                 angular_axes: tuple[int, ...] = (0, 2)) -> None:
+                 angular_axes: tuple[int, ...] = (0, 1, 2), swing_free_axes: tuple[int, ...] = (1,)) -> None:
         self.k_xi = k_xi
         self.kp_z, self.kd_z = kp_z, kd_z
-        self.angular = _AngularDamping(k_angular, angular_axes)
-        self.task = MomentumTask("balance", rows=(0, 1, 2, *self.angular.rows))
+        self.angular = _AngularDamping(k_angular, angular_axes, swing_free_axes)
+        self._tasks = self.angular.tasks()
 
     def update(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
-               polygon: tuple[np.ndarray, np.ndarray]) -> Task:
+               polygon: tuple[np.ndarray, np.ndarray], swinging: bool = False) -> Task:
         c, cd = dyn.com, dyn.com_velocity
         omega = math.sqrt(GRAVITY / max(c[2], 0.05))
         xi = c[:2] + cd[:2] / omega
@@ -71,31 +76,33 @@ class CapturePointBalance:
         acc = np.empty(3)
         acc[:2] = omega**2 * (c[:2] - cop)
         acc[2] = self.kp_z * (com_height - c[2]) - self.kd_z * cd[2]
-        self.task.acceleration_ref = np.concatenate((dyn.mass * acc, self.angular.rate(dyn)))
+        task = self._tasks[swinging]
+        task.acceleration_ref = np.concatenate((dyn.mass * acc, self.angular.rate(dyn, swinging)))
         self.cop = cop
-        return self.task
+        return task
 
 
 class CentroidalMomentumBalance:
-    """Linear momentum always; the angular momentum about ``angular_axes`` (0 x roll, 1 y pitch, 2 z yaw) is
-    damped with ``k_angular``. A kick swing carries pitch momentum: regulating it forces the torso to
-    counter-rotate and slows the foot, so the default leaves pitch free and damps roll and yaw."""
+    """Linear momentum m·(kp(c_ref − c) − kd·ċ); the angular momentum about ``angular_axes`` (0 x roll, 1 y pitch,
+    2 z yaw) is damped with ``k_angular``, except about ``swing_free_axes`` while the kick leg swings: the swing
+    carries pitch momentum, and regulating it forces the torso to counter-rotate and slows the foot."""
 
     name = "centroidal_momentum"
 
     def __init__(self, kp: float = 60.0, kd: float = 15.0, k_angular: float = 2.0,
-                 angular_axes: tuple[int, ...] = (0, 2)) -> None:
+                 angular_axes: tuple[int, ...] = (0, 1, 2), swing_free_axes: tuple[int, ...] = (1,)) -> None:
         self.kp, self.kd = kp, kd
-        self.angular = _AngularDamping(k_angular, angular_axes)
-        self.task = MomentumTask("balance", rows=(0, 1, 2, *self.angular.rows))
+        self.angular = _AngularDamping(k_angular, angular_axes, swing_free_axes)
+        self._tasks = self.angular.tasks()
 
     def update(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
-               polygon: tuple[np.ndarray, np.ndarray]) -> Task:
+               polygon: tuple[np.ndarray, np.ndarray], swinging: bool = False) -> Task:
         c, cd = dyn.com, dyn.com_velocity
         ref = np.array((*clip_to_polygon(reference_xy, *polygon), com_height))
         linear = dyn.mass * (self.kp * (ref - c) - self.kd * cd)
-        self.task.acceleration_ref = np.concatenate((linear, self.angular.rate(dyn)))
-        return self.task
+        task = self._tasks[swinging]
+        task.acceleration_ref = np.concatenate((linear, self.angular.rate(dyn, swinging)))
+        return task
 
 
 BALANCE_CONTROLLERS = {"cp": CapturePointBalance, "cmm": CentroidalMomentumBalance}

@@ -31,10 +31,9 @@ from nao_kick_env.scenario import KickScenario
 NOMINAL_SPOT_X = KickScenario().kick_spot_x  # [m] the calibration's ball offsets are measured from here
 DIRECTION_SLACK_DEG = 8.0  # [deg] how far the kick may turn from the commanded direction to fit the feet
 DIRECTION_STEP_DEG = 2.0  # [deg] steps of that search
+SWING_PHASES = ("swing", "strike", "wrap")  # the balance leaves the pitch angular momentum free in these
 SUPPORT_MARGIN = 0.015  # [m] the desired CoP stays this far inside the sole
 CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
-SUPPORT_COM_X = 0.065  # [m] CoM reference ahead of the support ankle on one leg (inside the sole): the hip
-# moves forward with it and gives the kick leg reach
 
 
 @dataclass(frozen=True)
@@ -44,6 +43,8 @@ class WboscConfig:
     balance_first: bool = True
     balance_enabled: bool = True  # False: no balance task (the push experiment's "balance off")
     timing: KickTiming = field(default_factory=KickTiming)
+    support_com_x: float = 0.065  # [m] CoM reference ahead of the support ankle on one leg: far forward in the
+    # sole (it ends at 0.11 m), so the hip moves forward and gives the kick leg reach
     strike_speed: float | None = None  # [m/s] fixed strike speed; None: from the kick calibration
     aim_correction: bool = True  # aim against the calibration's mean direction offset of the kick foot
     calibration_path: str | None = None  # None: the shipped calibration of this balance controller
@@ -149,7 +150,7 @@ class WboscKickController:
         self.dyn.update(q, v)
         self._look_at(ball_xy)
         middle = 0.5 * (self._feet_start["left"][:2] + self._feet_start["right"][:2])
-        support_center = self._feet_start[support][:2] + np.array((SUPPORT_COM_X, 0.0))
+        support_center = self._feet_start[support][:2] + np.array((self.config.support_com_x, 0.0))
         reference = plan.com_reference(t, support_center, middle)
         com_height = self.com_height - CROUCH * plan.support_weight(t)
         side = 1.0 if support == "left" else -1.0
@@ -161,7 +162,8 @@ class WboscKickController:
             lo_r, hi_r = _sole_box(self._feet_start["right"], -1.0)
             polygon = (np.minimum(lo_l, lo_r), np.maximum(hi_l, hi_r))
             contacts = [self.soles["left"], self.soles["right"]]
-        balance = self.balance.update(self.dyn, reference, com_height, polygon)
+        swinging = plan.phase(t) in SWING_PHASES
+        balance = self.balance.update(self.dyn, reference, com_height, polygon, swinging)
         if self.torso is not None:  # upright: roll and pitch to zero, the yaw left as it is
             rot = self.dyn.frame_pose(self.torso.frame_id).rotation
             self.torso.target = pin.rpy.rpyToMatrix(0.0, 0.0, math.atan2(rot[1, 0], rot[0, 0]))
@@ -255,7 +257,7 @@ class WboscKickController:
         if self.config.aim_correction:
             direction -= math.radians(self.calibration.aim_offset_deg(foot))
         hip = self.dyn.frame_pose(self.hips[foot]).translation.copy()
-        hip[0] += SUPPORT_COM_X - self.dyn.com[0]  # where the hip will be on one leg (CoM moved, crouched)
+        hip[0] += self.config.support_com_x - self.dyn.com[0]  # where the hip will be on one leg (CoM moved, crouched)
         hip[2] -= CROUCH
         return KickPlan(foot, self._feet_start[foot], ball, direction, distance, hip, self.config.timing, speed,
                         feet_xy[support])

@@ -143,17 +143,20 @@ def test_capture_point_of_a_robot_standing_still_is_the_com_projection(dyn):
 
 
 @pytest.mark.parametrize("kind", ["cp", "cmm"])
-@pytest.mark.parametrize("axes", [(), (0, 2), (0, 1, 2)])
-def test_balance_damps_exactly_the_chosen_angular_momentum_axes(dyn, kind, axes):
-    """Both balance controllers: linear momentum rows always, and −k·h_G on the chosen angular axes only."""
+@pytest.mark.parametrize(("axes", "swinging", "damped"), [
+    ((0, 1, 2), False, (0, 1, 2)), ((0, 1, 2), True, (0, 2)), ((0, 2), False, (0, 2)), ((), True, ()),
+])
+def test_balance_damps_exactly_the_chosen_angular_momentum_axes(dyn, kind, axes, swinging, damped):
+    """Both balance controllers: linear momentum rows always, −k·h_G on the chosen angular axes, pitch
+    released while the leg swings."""
     q, v = _random_state(dyn, np.random.default_rng(3))
     dyn.update(q, v)
-    balance = BALANCE_CONTROLLERS[kind](k_angular=2.0, angular_axes=axes)
+    balance = BALANCE_CONTROLLERS[kind](k_angular=2.0, angular_axes=axes, swing_free_axes=(1,))
     polygon = (dyn.com[:2] - 0.05, dyn.com[:2] + 0.05)
-    task = balance.update(dyn, dyn.com[:2], float(dyn.com[2]), polygon)
-    rows = [0, 1, 2, *(3 + a for a in axes)]
+    task = balance.update(dyn, dyn.com[:2], float(dyn.com[2]), polygon, swinging)
+    rows = [0, 1, 2, *(3 + a for a in damped)]
     np.testing.assert_array_equal(task.compute_jacobian(dyn), dyn.Ag[rows])
-    np.testing.assert_allclose(task.acceleration_ref[3:], -2.0 * dyn.hg[[3 + a for a in axes]])
+    np.testing.assert_allclose(task.acceleration_ref[3:], -2.0 * dyn.hg[[3 + a for a in damped]])
     with pytest.raises(ValueError, match="angular_axes"):
         BALANCE_CONTROLLERS[kind](angular_axes=(3,))
 
