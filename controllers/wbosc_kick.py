@@ -1,8 +1,9 @@
 """The WBOSC kick: state estimation → kick plan → prioritized tasks → torques → joint targets.
 
-Priorities (highest first): the support contact (constraint), balance, the torso upright, the kick-foot
-trajectory, the joint posture; ``balance_first=False`` puts the foot above balance. Registered as
-``wbosc-cp`` and ``wbosc-cmm``.
+Priorities (highest first): the support contact (constraint), balance, the torso upright (optional), the
+kick-foot trajectory, the joint posture (whose head targets keep the ball in the bottom camera);
+``balance_first=False`` puts the foot above balance. The strike speed and the aim come from the kick
+calibration. Registered as ``wbosc-cp`` and ``wbosc-cmm``.
 """
 
 from __future__ import annotations
@@ -61,6 +62,12 @@ class WboscConfig:
             raise ValueError(f"balance must be one of {sorted(BALANCE_CONTROLLERS)}, got {self.balance!r}")
         if self.interface not in ("blackbox", "integration"):
             raise ValueError(f"interface must be 'blackbox' or 'integration', got {self.interface!r}")
+        if self.strike_speed is not None and not self.strike_speed > 0:
+            raise ValueError(f"strike_speed must be > 0 m/s, got {self.strike_speed}")
+        sole_back, sole_front = nao.SOLE_CENTER_X - nao.SOLE_SIZE[0] / 2, nao.SOLE_CENTER_X + nao.SOLE_SIZE[0] / 2
+        if not sole_back + SUPPORT_MARGIN <= self.support_com_x <= sole_front - SUPPORT_MARGIN:
+            raise ValueError(f"support_com_x must lie inside the sole ({sole_back + SUPPORT_MARGIN:.3f}…"
+                             f"{sole_front - SUPPORT_MARGIN:.3f} m), got {self.support_com_x}")
 
 
 def _sole_box(center: np.ndarray, side: float) -> tuple[np.ndarray, np.ndarray]:

@@ -150,6 +150,16 @@ def test_the_first_plan_from_an_unseen_ball_is_remade_with_a_free_foot_choice_at
     np.testing.assert_allclose(ctrl.plan.ball_xy, (0.25, -0.07), atol=1e-6)
 
 
+@pytest.mark.parametrize(("field", "value", "match"), [
+    ("strike_speed", 0.0, "strike_speed"), ("support_com_x", 0.2, "support_com_x"), ("balance", "zmp", "balance"),
+])
+def test_bad_wbosc_configurations_name_the_field(field, value, match):
+    from controllers.wbosc_kick import WboscConfig
+
+    with pytest.raises(ValueError, match=match):
+        WboscConfig(**{field: value})
+
+
 def test_keyframe_mirror_is_an_involution_and_keeps_the_symmetric_home():
     from controllers.keyframe import mirror
     from nao_kick_env.action import HOME
