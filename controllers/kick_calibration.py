@@ -10,8 +10,9 @@ part of each offset's curve (past its peak a faster plan only makes the foot lag
 between offsets; distances beyond the strongest kick get its strike speed. ``aim_offset_deg(foot)`` is the
 mean direction offset of a foot: the planner aims that much the other way.
 
-Stored per balance controller in ``models/wbosc/kick_calibration_<balance>.json``; ``nao-kick calibrate-kick``
-regenerates them (re-run it after changing the kick, the servo model or the ball).
+Stored per balance controller and timing preset in ``models/wbosc/kick_calibration_<balance>[_<timing>].json``
+(a timing without its own file uses the 100 Hz v5 one); ``nao-kick calibrate-kick [--timing v6]`` regenerates
+them (re-run it after changing the kick, the servo model or the ball).
 """
 
 from __future__ import annotations
@@ -82,9 +83,11 @@ class KickCalibration:
         return cls(**json.loads(path.read_text()))
 
 
-def default_calibration_path(balance: str) -> Path:
-    """The shipped calibration of the WBOSC kick with balance controller ``balance`` ("cmm" | "cp")."""
-    return Path(str(resources.files("models") / "wbosc" / f"kick_calibration_{balance}.json"))
+def default_calibration_path(balance: str, timing: str = "v5") -> Path:
+    """The shipped calibration of the WBOSC kick with balance controller ``balance`` ("cmm" | "cp") at the
+    timing preset ``timing`` (v5: ``kick_calibration_<balance>.json``, else ``…_<balance>_<timing>.json``)."""
+    name = f"kick_calibration_{balance}.json" if timing == "v5" else f"kick_calibration_{balance}_{timing}.json"
+    return Path(str(resources.files("models") / "wbosc" / name))
 
 
 def _kick_once(job: tuple[str, float, float, str, str]) -> tuple[str, float, float, float, float | None]:

@@ -100,7 +100,8 @@ class WboscKickController:
         self.hips = {"left": self.dyn.frame_id("LThigh"), "right": self.dyn.frame_id("RThigh")}
         self._slices = {k: slice(*v) for k, v in env.observation_structure.items()}
         needs_calibration = self.config.strike_speed is None or self.config.aim_correction
-        path = self.config.calibration_path or default_calibration_path(self.config.balance)
+        own = default_calibration_path(self.config.balance, env.timing.name)  # else the 100 Hz one
+        path = self.config.calibration_path or (own if own.exists() else default_calibration_path(self.config.balance))
         self.calibration = KickCalibration.load(path) if needs_calibration else None
         n = env.action_space.shape[0]
         self._stiffness_action = np.ones(n - len(LOLA_JOINTS)) if env.control_stiffness else None

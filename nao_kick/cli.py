@@ -141,8 +141,9 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     from controllers.kick_calibration import DEFAULT_SPEEDS, calibrate_kick, default_calibration_path
 
     for balance in args.balance:
-        cal = calibrate_kick(tuple(args.speeds or DEFAULT_SPEEDS), balance=balance, workers=args.workers)
-        path = cal.save(args.out or default_calibration_path(balance))
+        cal = calibrate_kick(tuple(args.speeds or DEFAULT_SPEEDS), balance=balance, timing=args.timing,
+                             workers=args.workers)
+        path = cal.save(args.out or default_calibration_path(balance, args.timing))
         print(f"wbosc-{balance}: strongest kick {cal.max_distance():.2f} m at the nominal spot; aim offsets "
               + ", ".join(f"{f} {o:+.1f}°" for f, o in cal.direction_offsets_deg.items()) + f"; wrote {path}")
     return 0
@@ -209,6 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     cal = sub.add_parser("calibrate-kick", help="measure rest distance vs strike speed of the WBOSC kick")
     cal.add_argument("--balance", nargs="+", choices=("cmm", "cp"), default=["cmm", "cp"])
     cal.add_argument("--speeds", type=float, nargs="+", default=None, help="strike speeds [m/s] (default 0.4…2.0)")
+    cal.add_argument("--timing", default="v5", choices=("v5", "v6"), help="timing preset")
     cal.add_argument("--workers", type=int, default=1, help="parallel processes")
     cal.add_argument("--out", type=Path, default=None, help="output file (one balance only)")
     cal.set_defaults(func=_cmd_calibrate)

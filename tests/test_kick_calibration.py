@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -60,13 +62,25 @@ def test_round_trip(tmp_path):
     assert KickCalibration.load(cal.save(tmp_path / "c.json")) == cal
 
 
+def test_the_controller_uses_its_timing_calibration_or_the_100_hz_one():
+    from controllers.wbosc_kick import WboscKickController
+    from nao_kick_env.kick_env import NaoKickEnv
+    from nao_kick_env.sim.timing import TIMING_PRESETS
+
+    v6 = WboscKickController(NaoKickEnv(timing="v6"))
+    assert v6.calibration == KickCalibration.load(default_calibration_path("cmm", "v6"))
+    custom = WboscKickController(NaoKickEnv(timing=replace(TIMING_PRESETS["v5"], name="custom", command_delay=0)))
+    assert custom.calibration == KickCalibration.load(default_calibration_path("cmm"))
+
+
 @pytest.mark.slow
+@pytest.mark.parametrize("timing", ["v5", "v6"])
 @pytest.mark.parametrize("balance", ["cmm", "cp"])
-def test_shipped_calibration_matches_the_simulator(balance):
+def test_shipped_calibration_matches_the_simulator(balance, timing):
     """Re-measure one grid point per foot: the shipped file must describe today's kick (re-run
-    ``nao-kick calibrate-kick`` after changing the kick, the servos or the ball)."""
-    cal = KickCalibration.load(default_calibration_path(balance))
+    ``nao-kick calibrate-kick [--timing v6]`` after changing the kick, the servos or the ball)."""
+    cal = KickCalibration.load(default_calibration_path(balance, timing))
     row, col = cal.ball_offsets_x.index(0.0), len(cal.strike_speeds) // 3
     speed = cal.strike_speeds[col]
-    measured = np.mean([_kick_once((foot, 0.0, speed, balance, "v5"))[3] for foot in ("left", "right")])
+    measured = np.mean([_kick_once((foot, 0.0, speed, balance, timing))[3] for foot in ("left", "right")])
     assert measured == pytest.approx(cal.rest_distances[row][col], rel=1e-6)
