@@ -81,6 +81,10 @@ class KickPlan:
 
     def __init__(self, foot: str, sole_start: np.ndarray, ball_xy: np.ndarray, direction: float, distance: float,
                  hip: np.ndarray, timing: KickTiming, foot_speed: float, support_xy: np.ndarray) -> None:
+        if foot not in ("left", "right"):
+            raise ValueError(f"foot must be 'left' or 'right', got {foot!r}")
+        if not foot_speed > 0:
+            raise ValueError(f"foot_speed must be > 0 m/s, got {foot_speed}")
         self.foot, self.timing = foot, timing
         self.sole_start = sole_start.copy()
         self.direction, self.distance = direction, distance

@@ -41,6 +41,13 @@ def test_contact_meets_the_ball_along_the_target_direction_at_the_planned_speed(
     assert plan.reachable
 
 
+@pytest.mark.parametrize(("foot", "speed", "match"), [("middle", 1.0, "foot"), ("right", 0.0, "foot_speed")])
+def test_bad_plans_are_rejected(foot, speed, match):
+    with pytest.raises(ValueError, match=match):
+        KickPlan(foot, np.array((0.0, -0.05, 0.0)), np.array((0.27, -0.05)), 0.0, 2.0, np.array((0.0, -0.05, 0.2)),
+                 KickTiming(), speed, support_xy=np.array((0.0, 0.05)))
+
+
 def test_unreachable_balls_are_flagged_and_pulled_into_reach():
     near, far = _plan(ball=(0.25, -0.05)), _plan(ball=(0.6, -0.05))
     assert near.reachable and not far.reachable
