@@ -60,7 +60,7 @@ class CapturePointBalance:
 
     name = "capture_point"
 
-    def __init__(self, k_xi: float = 6.0, kp_z: float = 100.0, kd_z: float = 20.0, k_angular: float = 2.0,
+    def __init__(self, k_xi: float = 12.0, kp_z: float = 100.0, kd_z: float = 20.0, k_angular: float = 2.0,
                  angular_axes: tuple[int, ...] = (0, 1, 2), swing_free_axes: tuple[int, ...] = (1,)) -> None:
         self.k_xi = k_xi
         self.kp_z, self.kd_z = kp_z, kd_z
