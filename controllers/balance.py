@@ -35,26 +35,35 @@ def clip_to_polygon(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray
     return np.minimum(np.maximum(p, lo), hi)
 
 
-class _AngularDamping:
-    """Desired centroidal angular momentum rate −k·k_G about ``axes`` (0 roll, 1 pitch, 2 yaw); the
-    ``swing_free`` axes are released while the kick leg swings."""
+class _MomentumBalance:
+    """A balance law on the linear momentum rows of A_G, plus the angular momentum damped (−k·k_G) about
+    ``angular_axes`` (0 roll, 1 pitch, 2 yaw) except the ``swing_free_axes`` while the kick leg swings."""
 
-    def __init__(self, k: float, axes: tuple[int, ...], swing_free: tuple[int, ...]) -> None:
-        if not set(axes) <= {0, 1, 2} or not set(swing_free) <= {0, 1, 2}:
-            raise ValueError(f"angular_axes and swing_free_axes must be among 0, 1, 2, got {axes}, {swing_free}")
-        self.k = k
-        self.rows = {False: tuple(3 + a for a in sorted(set(axes))),  # rows of the centroidal momentum
-                     True: tuple(3 + a for a in sorted(set(axes) - set(swing_free)))}
+    def __init__(self, k_angular: float, angular_axes: tuple[int, ...], swing_free_axes: tuple[int, ...]) -> None:
+        if not set(angular_axes) <= {0, 1, 2} or not set(swing_free_axes) <= {0, 1, 2}:
+            raise ValueError("angular_axes and swing_free_axes must be among 0, 1, 2, "
+                             f"got {angular_axes}, {swing_free_axes}")
+        self.k_angular = k_angular
+        # rows of the centroidal momentum, standing (False) and while the leg swings (True)
+        self._angular_rows = {False: [3 + a for a in sorted(set(angular_axes))],
+                              True: [3 + a for a in sorted(set(angular_axes) - set(swing_free_axes))]}
+        self._tasks = {swinging: MomentumTask("balance", rows=(0, 1, 2, *rows))
+                       for swinging, rows in self._angular_rows.items()}
 
-    def tasks(self) -> dict[bool, MomentumTask]:
-        """The balance task when standing (False) and while the leg swings (True)."""
-        return {swinging: MomentumTask("balance", rows=(0, 1, 2, *rows)) for swinging, rows in self.rows.items()}
+    def _linear_rate(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
+                     polygon: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        """Desired linear momentum rate m·c̈* [N]."""
+        raise NotImplementedError
 
-    def rate(self, dyn: NaoDynamics, swinging: bool) -> np.ndarray:
-        return -self.k * dyn.hg[list(self.rows[swinging])]
+    def update(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
+               polygon: tuple[np.ndarray, np.ndarray], swinging: bool = False) -> Task:
+        task = self._tasks[swinging]
+        task.acceleration_ref = np.concatenate((self._linear_rate(dyn, reference_xy, com_height, polygon),
+                                                -self.k_angular * dyn.hg[self._angular_rows[swinging]]))
+        return task
 
 
-class CapturePointBalance:
+class CapturePointBalance(_MomentumBalance):
     """The CoM law of the capture point; like ``CentroidalMomentumBalance`` it also damps the angular
     momentum, so the two differ in the linear balance law only."""
 
@@ -62,27 +71,23 @@ class CapturePointBalance:
 
     def __init__(self, k_xi: float = 12.0, kp_z: float = 100.0, kd_z: float = 20.0, k_angular: float = 2.0,
                  angular_axes: tuple[int, ...] = (0, 1, 2), swing_free_axes: tuple[int, ...] = (1,)) -> None:
+        super().__init__(k_angular, angular_axes, swing_free_axes)
         self.k_xi = k_xi
         self.kp_z, self.kd_z = kp_z, kd_z
-        self.angular = _AngularDamping(k_angular, angular_axes, swing_free_axes)
-        self._tasks = self.angular.tasks()
 
-    def update(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
-               polygon: tuple[np.ndarray, np.ndarray], swinging: bool = False) -> Task:
+    def _linear_rate(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
+                     polygon: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
         c, cd = dyn.com, dyn.com_velocity
         omega = math.sqrt(GRAVITY / max(c[2], 0.05))
         xi = c[:2] + cd[:2] / omega
-        cop = clip_to_polygon(xi + (self.k_xi / omega) * (xi - reference_xy), *polygon)
+        self.cop = clip_to_polygon(xi + (self.k_xi / omega) * (xi - reference_xy), *polygon)
         acc = np.empty(3)
-        acc[:2] = omega**2 * (c[:2] - cop)
+        acc[:2] = omega**2 * (c[:2] - self.cop)
         acc[2] = self.kp_z * (com_height - c[2]) - self.kd_z * cd[2]
-        task = self._tasks[swinging]
-        task.acceleration_ref = np.concatenate((dyn.mass * acc, self.angular.rate(dyn, swinging)))
-        self.cop = cop
-        return task
+        return dyn.mass * acc
 
 
-class CentroidalMomentumBalance:
+class CentroidalMomentumBalance(_MomentumBalance):
     """Linear momentum m·(kp(c_ref − c) − kd·ċ); the angular momentum about ``angular_axes`` (0 x roll, 1 y pitch,
     2 z yaw) is damped with ``k_angular``, except about ``swing_free_axes`` while the kick leg swings: the swing
     carries pitch momentum, and regulating it forces the torso to counter-rotate and slows the foot."""
@@ -91,18 +96,13 @@ class CentroidalMomentumBalance:
 
     def __init__(self, kp: float = 60.0, kd: float = 15.0, k_angular: float = 2.0,
                  angular_axes: tuple[int, ...] = (0, 1, 2), swing_free_axes: tuple[int, ...] = (1,)) -> None:
+        super().__init__(k_angular, angular_axes, swing_free_axes)
         self.kp, self.kd = kp, kd
-        self.angular = _AngularDamping(k_angular, angular_axes, swing_free_axes)
-        self._tasks = self.angular.tasks()
 
-    def update(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
-               polygon: tuple[np.ndarray, np.ndarray], swinging: bool = False) -> Task:
-        c, cd = dyn.com, dyn.com_velocity
+    def _linear_rate(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
+                     polygon: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
         ref = np.array((*clip_to_polygon(reference_xy, *polygon), com_height))
-        linear = dyn.mass * (self.kp * (ref - c) - self.kd * cd)
-        task = self._tasks[swinging]
-        task.acceleration_ref = np.concatenate((linear, self.angular.rate(dyn, swinging)))
-        return task
+        return dyn.mass * (self.kp * (ref - dyn.com) - self.kd * dyn.com_velocity)
 
 
 BALANCE_CONTROLLERS = {"cp": CapturePointBalance, "cmm": CentroidalMomentumBalance}
