@@ -249,13 +249,12 @@ class WboscKickController:
         step = math.radians(DIRECTION_STEP_DEG) * (1.0 if commanded < 0 else -1.0)
         turns = [k * step for k in range(int(DIRECTION_SLACK_DEG / DIRECTION_STEP_DEG) + 1)
                  if abs(k * step) <= abs(commanded) + 1e-9]
-        first = None
+        plans = []
         for turn in turns:
-            plan = self._plan_for(ball, commanded + turn, float(distance), speed, keep_foot)
-            first = first or plan
-            if plan.reachable:
-                return plan
-        return first
+            plans.append(self._plan_for(ball, commanded + turn, float(distance), speed, keep_foot))
+            if plans[-1].reachable:
+                return plans[-1]
+        return plans[0]  # nothing fits: the commanded direction, flagged unreachable
 
     def _plan_for(self, ball: np.ndarray, direction: float, distance: float, speed: float,
                   keep_foot: bool) -> KickPlan:
