@@ -70,22 +70,24 @@ class HermiteSegment:
         return p, v, a
 
 
-def _smoothstep(s: float) -> float:
+def smoothstep(s: float) -> float:
     s = min(max(s, 0.0), 1.0)
     return s * s * (3 - 2 * s)
 
 
 class KickPlan:
     """A kick in the robot frame: ``foot_reference(t)`` gives the kick sole's position/velocity/acceleration
-    and yaw; ``phase(t)`` names the phase; ``single_support(t)`` says whether the kick foot is off the ground."""
+    and yaw; ``phase(t)`` names the phase; ``single_support(t)`` says whether the kick foot is off the ground.
+    Times [s] count from the kick command; the kick starts at ``t_start`` (later after a support step)."""
 
     def __init__(self, foot: str, sole_start: np.ndarray, ball_xy: np.ndarray, direction: float, distance: float,
-                 hip: np.ndarray, timing: KickTiming, foot_speed: float, support_xy: np.ndarray) -> None:
+                 hip: np.ndarray, timing: KickTiming, foot_speed: float, support_xy: np.ndarray,
+                 t_start: float = 0.0) -> None:
         if foot not in ("left", "right"):
             raise ValueError(f"foot must be 'left' or 'right', got {foot!r}")
         if not foot_speed > 0:
             raise ValueError(f"foot_speed must be > 0 m/s, got {foot_speed}")
-        self.foot, self.timing = foot, timing
+        self.foot, self.timing, self.t_start = foot, timing, t_start
         self.sole_start = sole_start.copy()
         self.direction, self.distance = direction, distance
         self.ball_xy = ball_xy.copy()
@@ -109,12 +111,12 @@ class KickPlan:
             disc = wd * wd - float(w @ w) + max_horizontal**2
             return min(length, max(0.0, -wd + math.sqrt(disc))) if disc > 0 else 0.0
 
-        in_reach = bool(np.hypot(*(contact - hip[:2])) <= max_horizontal)
+        self.in_reach = bool(np.hypot(*(contact - hip[:2])) <= max_horizontal)
         contact = into_reach(contact)
         self.contact = contact
         through = contact + reach_along(contact, FOLLOW_THROUGH) * d  # cut short where the leg ends
         T, v = timing, foot_speed
-        self.t_lift = T.shift
+        self.t_lift = t_start + T.shift
         self.t_retracted = self.t_lift + T.lift
         self.t_strike = self.t_retracted + T.swing
         self.t_contact = self.t_strike + PRE_CONTACT / v
@@ -143,7 +145,7 @@ class KickPlan:
                 break
             self._key_poses["retract" if t_worst < self.t_strike else "stop"][1] += side * OUTBOARD_STEP
             self._build_segments()
-        self.reachable = in_reach and self.clearance >= 0.0 and self.ball_on_face
+        self.reachable = self.in_reach and self.clearance >= 0.0 and self.ball_on_face
 
     def _build_segments(self) -> None:
         k, zero = self._key_poses, np.zeros(3)
@@ -159,13 +161,12 @@ class KickPlan:
 
     def _worst_clearance(self, support_xy: np.ndarray) -> tuple[float, float]:
         """(time, clearance [m]) of the closest approach of the kick footprint to the support sole."""
-        worst = (self.t_lift, math.inf)
-        for t in np.linspace(self.t_lift, self.t_recovered, CLEARANCE_SAMPLES):
-            pos, _, _, yaw, _ = self.foot_reference(float(t))
-            clearance = feet_clearance(self.foot, pos[:2], yaw, support_xy)
-            if clearance < worst[1]:
-                worst = (float(t), clearance)
-        return worst
+        times = np.linspace(self.t_lift, self.t_recovered, CLEARANCE_SAMPLES)
+        poses = [self.foot_reference(float(t)) for t in times]
+        clearance = feet_clearance(self.foot, np.array([p[0][:2] for p in poses]), np.array([p[3] for p in poses]),
+                                   support_xy)
+        k = int(np.argmin(clearance))
+        return float(times[k]), float(clearance[k])
 
     def phase(self, t: float) -> str:
         for name, end in (("shift", self.t_lift), ("lift", self.t_retracted), ("swing", self.t_strike),
@@ -190,57 +191,68 @@ class KickPlan:
         # yaw: turn to the kick direction while lifting, hold to the wrap-up, turn back while recovering
         if t < self.t_retracted:
             s, rate_scale = (t - self.t_lift) / (self.t_retracted - self.t_lift), self.t_retracted - self.t_lift
-            yaw, sgn = self.direction * _smoothstep(s), 1.0
+            yaw, sgn = self.direction * smoothstep(s), 1.0
         elif t < self.t_wrapped:
             return p, v, a, self.direction, 0.0
         else:
             rate_scale = self.t_recovered - self.t_wrapped
             s = (t - self.t_wrapped) / rate_scale
-            yaw, sgn = self.direction * (1 - _smoothstep(s)), -1.0
+            yaw, sgn = self.direction * (1 - smoothstep(s)), -1.0
         s = min(max(s, 0.0), 1.0)
         yaw_rate = sgn * self.direction * 6 * s * (1 - s) / rate_scale
         return p, v, a, yaw, yaw_rate
 
     def support_weight(self, t: float) -> float:
-        """0 between the feet … 1 on the support foot."""
+        """0 where the weight starts (or ends) … 1 on the support foot."""
         if t < self.t_lift:
-            return _smoothstep(t / self.timing.shift)
+            return smoothstep((t - self.t_start) / self.timing.shift)
         if t < self.t_placed:
             return 1.0
-        return 1.0 - _smoothstep((t - self.t_placed) / self.timing.unshift)
+        return 1.0 - smoothstep((t - self.t_placed) / self.timing.unshift)
 
-    def com_reference(self, t: float, support_xy: np.ndarray, middle_xy: np.ndarray) -> np.ndarray:
-        """CoM ground reference: from between the feet onto the support foot and back."""
-        return middle_xy + self.support_weight(t) * (support_xy - middle_xy)
+    def com_reference(self, t: float, support_xy: np.ndarray, start_xy: np.ndarray,
+                      end_xy: np.ndarray) -> np.ndarray:
+        """CoM ground reference [m]: from ``start_xy`` (between the feet, or over the kick foot after a
+        support step) onto the support foot, and back to ``end_xy`` (between the feet)."""
+        if t < self.t_lift:
+            return start_xy + self.support_weight(t) * (support_xy - start_xy)
+        return end_xy + self.support_weight(t) * (support_xy - end_xy)
 
 
-def sole_footprint(foot: str, sole_xy: np.ndarray, yaw: float) -> np.ndarray:
-    """The sole's ground footprint: its 4 corners (robot frame, xy [m]) for the sole frame at ``sole_xy``."""
+def sole_footprint(foot: str, sole_xy: np.ndarray, yaw: float | np.ndarray) -> np.ndarray:
+    """The sole's ground footprint: its 4 corners (robot frame, xy [m], shape (..., 4, 2)) for sole frames at
+    ``sole_xy`` (shape (..., 2)) turned by ``yaw`` [rad] (shape (...))."""
     side = 1.0 if foot == "left" else -1.0
-    c, s = math.cos(yaw), math.sin(yaw)
     hx, hy = nao.SOLE_SIZE[0] / 2, nao.SOLE_SIZE[1] / 2
     cx, cy = nao.SOLE_CENTER_X, side * nao.SOLE_CENTER_Y_OUTBOARD
-    local = np.array([(cx + a * hx, cy + b * hy) for a, b in ((1, 1), (1, -1), (-1, -1), (-1, 1))])
-    return sole_xy + local @ np.array(((c, s), (-s, c)))
+    lx, ly = cx + hx * np.array((1, 1, -1, -1)), cy + hy * np.array((1, -1, -1, 1))
+    sole_xy, yaw = np.asarray(sole_xy, dtype=float), np.asarray(yaw, dtype=float)[..., None]
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack((sole_xy[..., None, 0] + c * lx - s * ly, sole_xy[..., None, 1] + s * lx + c * ly), axis=-1)
 
 
-def footprint_separation(a: np.ndarray, b: np.ndarray) -> float:
-    """Separating distance [m] of two convex footprints (corners in order): > 0 apart, ≤ 0 overlapping
-    (separating-axis test over the edge normals)."""
-    best = -math.inf
+def footprint_separation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Separating distance [m] of convex footprints (corners in order, shapes (..., n, 2) and (..., m, 2),
+    broadcast): > 0 apart, ≤ 0 overlapping (separating-axis test over the edge normals)."""
+    lead = np.broadcast_shapes(a.shape[:-2], b.shape[:-2])
+    axes = []
     for poly in (a, b):
-        edges = np.roll(poly, -1, axis=0) - poly
-        for nx, ny in np.column_stack((-edges[:, 1], edges[:, 0])) / np.linalg.norm(edges, axis=1)[:, None]:
-            pa, pb = a @ (nx, ny), b @ (nx, ny)
-            best = max(best, pb.min() - pa.max(), pa.min() - pb.max())
-    return best
+        edges = np.roll(poly, -1, axis=-2) - poly
+        normals = np.stack((-edges[..., 1], edges[..., 0]), axis=-1)
+        normals = normals / np.linalg.norm(normals, axis=-1, keepdims=True)
+        axes.append(np.broadcast_to(normals, (*lead, *normals.shape[-2:])))
+    axes = np.concatenate(axes, axis=-2)  # (..., n + m, 2)
+    pa = np.einsum("...kd,...jd->...jk", a, axes)  # projections (..., axes, corners)
+    pb = np.einsum("...kd,...jd->...jk", b, axes)
+    gaps = np.maximum(pb.min(axis=-1) - pa.max(axis=-1), pa.min(axis=-1) - pb.max(axis=-1))
+    return gaps.max(axis=-1)
 
 
-def feet_clearance(foot: str, sole_xy: np.ndarray, yaw: float, support_xy: np.ndarray) -> float:
-    """Clearance [m] of the kick sole (at ``sole_xy``, turned by ``yaw``) from the flat support sole, less the
-    required ``FEET_GAP``: ≥ 0 means clear."""
+def feet_clearance(foot: str, sole_xy: np.ndarray, yaw: float | np.ndarray, support_xy: np.ndarray) -> np.ndarray:
+    """Clearance [m] of the kick sole (at ``sole_xy``, turned by ``yaw``; batched as ``sole_footprint``) from
+    the flat support sole, less the required ``FEET_GAP``: ≥ 0 means clear."""
     support = "right" if foot == "left" else "left"
-    kick = sole_footprint(foot, np.asarray(sole_xy)[:2], yaw)
+    kick = sole_footprint(foot, np.asarray(sole_xy)[..., :2], yaw)
     return footprint_separation(kick, sole_footprint(support, np.asarray(support_xy)[:2], 0.0)) - FEET_GAP
 
 
@@ -261,22 +273,23 @@ def contact_point(foot: str, ball_xy: np.ndarray, direction: float, support_xy: 
     u = np.array((-d[1], d[0]))  # left of the direction
     side = 1.0 if foot == "left" else -1.0
     base = ball_xy - (nao.BALL_RADIUS + TOE_X) * d  # the sole frame if the ball touched the face at s = 0
-    def strike_clearance(sole: np.ndarray) -> float:  # the whole straight strike must be clear
-        strike = (sole + lam * d for lam in np.linspace(-PRE_CONTACT, FOLLOW_THROUGH, 10))
-        return min(feet_clearance(foot, p, direction, support_xy) for p in strike)
+    strike = np.linspace(-PRE_CONTACT, FOLLOW_THROUGH, 10)[:, None] * d  # the whole straight strike must be clear
 
-    for s in np.linspace(FACE_Y, FACE_Y - FACE_HALF_WIDTH, 14):  # s: touch point outboard of the sole frame
-        sole = base - s * side * u
-        if strike_clearance(sole) >= 0.0:
-            return sole
+    def first_clear(soles: np.ndarray) -> int | None:
+        """Index of the first sole position (shape (k, 2)) whose whole strike keeps clear, else None."""
+        clear = feet_clearance(foot, soles[:, None, :] + strike, direction, support_xy).min(axis=1) >= 0.0
+        return int(np.argmax(clear)) if clear.any() else None
+
+    touch = np.linspace(FACE_Y, FACE_Y - FACE_HALF_WIDTH, 14)  # touch points outboard of the sole frame
+    soles = base - (touch * side)[:, None] * u
+    k = first_clear(soles)
+    if k is not None:
+        return soles[k]
     # no touch point keeps the feet apart: move the foot outboard until it does (it will hit the ball
     # off the face's centre line, or miss it, rather than the support foot)
-    outboard = np.array((0.0, side))
-    for _ in range(MAX_OUTBOARD_STEPS):
-        sole = sole + OUTBOARD_STEP * outboard
-        if strike_clearance(sole) >= 0.0:
-            break
-    return sole
+    soles = soles[-1] + OUTBOARD_STEP * np.arange(1, MAX_OUTBOARD_STEPS + 1)[:, None] * np.array((0.0, side))
+    k = first_clear(soles)
+    return soles[-1 if k is None else k]
 
 
 def choose_foot(ball_xy: np.ndarray, direction: float, feet_xy: dict[str, np.ndarray]) -> str:
@@ -286,7 +299,7 @@ def choose_foot(ball_xy: np.ndarray, direction: float, feet_xy: dict[str, np.nda
     clear = {}
     for foot, other in (("left", "right"), ("right", "left")):
         contact = contact_point(foot, ball_xy, direction, feet_xy[other])
-        clear[foot] = feet_clearance(foot, contact, direction, feet_xy[other])
+        clear[foot] = float(feet_clearance(foot, contact, direction, feet_xy[other]))
     if min(clear.values()) >= 0.0:
         return "left" if ball_xy[1] >= 0.5 * (feet_xy["left"][1] + feet_xy["right"][1]) else "right"
     return "left" if clear["left"] >= clear["right"] else "right"

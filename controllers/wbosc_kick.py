@@ -21,6 +21,7 @@ from controllers.interfaces import BlackBoxInterface, IntegrationInterface, Serv
 from controllers.kick_calibration import KickCalibration, default_calibration_path
 from controllers.kick_planner import REPLAN_DISTANCE, KickPlan, KickTiming, choose_foot
 from controllers.registry import register_controller
+from controllers.support_step import StepTiming, SupportStep
 from controllers.tasks import FrameTask, OrientationTask, PostureTask
 from controllers.wbosc import WboscSolution, solve
 from nao_kick_env.action import LOWER, UPPER, targets_to_action
@@ -32,6 +33,11 @@ from nao_kick_env.scenario import KickScenario
 NOMINAL_SPOT_X = KickScenario().kick_spot_x  # [m] the calibration's ball offsets are measured from here
 DIRECTION_SLACK_DEG = 8.0  # [deg] how far the kick may turn from the commanded direction to fit the feet
 DIRECTION_STEP_DEG = 2.0  # [deg] steps of that search
+SMALL_TURN_DEG = 4.0  # [deg] the most a kick after a support step turns from the commanded direction
+SUPPORT_STEPS = ((0.02, 0.0),)  # [m] (forward, outward) support-foot steps tried, in this order (see _make_plan)
+FIT_TOLERANCE = 0.004  # [m] a kick fits if its feet come this much closer than FEET_GAP at most
+STRENGTH_MARGIN = 1.1  # a kick is planned from where the calibration's strongest kick goes this much farther
+STEP_COM_INWARD = 0.015  # [m] see _step_com_xy
 SWING_PHASES = ("swing", "strike", "wrap")  # the balance leaves the pitch angular momentum free in these
 SUPPORT_MARGIN = 0.015  # [m] the desired CoP stays this far inside the sole
 CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
@@ -44,6 +50,7 @@ class WboscConfig:
     balance_first: bool = True
     balance_enabled: bool = True  # False: no balance task (the push experiment's "balance off")
     timing: KickTiming = field(default_factory=KickTiming)
+    step_timing: StepTiming = field(default_factory=StepTiming)
     support_com_x: float = 0.065  # [m] CoM reference ahead of the support ankle on one leg: far forward in the
     # sole (it ends at 0.11 m), so the hip moves forward and gives the kick leg reach
     strike_speed: float | None = None  # [m/s] fixed strike speed; None: from the kick calibration
@@ -114,7 +121,8 @@ class WboscKickController:
         self.dyn.update(self.estimator.q, self.estimator.v)
         self._feet_start = {s: self.dyn.frame_pose(f).translation.copy() for s, f in self.soles.items()}
         self.com_height = float(self.dyn.com[2])
-        self.plan = self._make_plan(o)
+        self.step: SupportStep | None = None
+        self.step, self.plan = self._make_plan(o)
         self._ball_seen = bool(o["ball_visible"][0] > 0)  # else the first plan is a guess: re-plan at first sight
         self.last_solution = None
         self.failures = 0  # control cycles whose solve broke down
@@ -122,15 +130,19 @@ class WboscKickController:
     def act(self, obs: np.ndarray) -> np.ndarray:
         o = self._parse(obs)
         t = float(o["time"][0])
-        plan = self.plan
-        self.estimator.set_support(0 if plan.foot == "right" else 1)
+        stance = self._stance_foot(t)
+        self.estimator.set_support(0 if stance == "left" else 1)
         q, v = self._state(o)
-        if o["ball_visible"][0] > 0 and not self._ball_seen:  # first sight (a frame comes ≤ 33 ms after reset)
+        visible = o["ball_visible"][0] > 0
+        moved = visible and np.hypot(*(o["ball_position"] - self.plan.ball_xy)) > REPLAN_DISTANCE
+        first_lift = self.step.t_lift if self.step is not None else self.plan.t_lift
+        if visible and not self._ball_seen:  # first sight (a frame comes ≤ 33 ms after reset)
             self._ball_seen = True
-            self.plan = self._make_plan(o)
-        elif t < plan.t_lift and o["ball_visible"][0] > 0 and \
-                np.hypot(*(o["ball_position"] - plan.ball_xy)) > REPLAN_DISTANCE:
-            self.plan = self._make_plan(o, keep_foot=True)
+            self.step, self.plan = self._make_plan(o)
+        elif moved and t < first_lift:
+            self.step, self.plan = self._make_plan(o, keep_foot=True)
+        elif moved and t < self.plan.t_lift:  # the support step is under way: remake the kick from where it ends
+            self.step, self.plan = self._make_plan(o, keep_foot=True, keep_step=True)
         delay = self.env.timing.command_delay * self.env.dt
         joints = o["joint_position"]
         if (self.config.predict_state and self.last_solution is not None and delay > 0
@@ -152,22 +164,22 @@ class WboscKickController:
     def _solve_at(self, q: np.ndarray, v: np.ndarray, t: float, ball_xy: np.ndarray) -> WboscSolution | None:
         """The prioritized torques at state (q, v) and plan time t, the head turned towards the ball estimate
         ``ball_xy``; ``None`` if the solve breaks down."""
-        plan = self.plan
-        kick, support = plan.foot, ("right" if plan.foot == "left" else "left")
-        single = plan.single_support(t)
+        plan, step = self.plan, self.step
+        stepping = step is not None and t < step.t_done
+        stance = self._stance_foot(t)
+        motion = step if stepping else plan  # what moves the foot in the air now
+        single = motion.single_support(t)
         self.dyn.update(q, v)
         self._look_at(ball_xy)
-        middle = 0.5 * (self._feet_start["left"][:2] + self._feet_start["right"][:2])
-        support_center = self._feet_start[support][:2] + np.array((self.config.support_com_x, 0.0))
-        reference = plan.com_reference(t, support_center, middle)
-        com_height = self.com_height - CROUCH * plan.support_weight(t)
-        side = 1.0 if support == "left" else -1.0
+        feet = self._feet_at(t)
+        reference, crouch = self.com_reference(t)
+        com_height = self.com_height - CROUCH * crouch
         if single:
-            polygon = _sole_box(self._feet_start[support], side)
-            contacts = [self.soles[support]]
+            polygon = _sole_box(feet[stance], 1.0 if stance == "left" else -1.0)
+            contacts = [self.soles[stance]]
         else:
-            lo_l, hi_l = _sole_box(self._feet_start["left"], 1.0)
-            lo_r, hi_r = _sole_box(self._feet_start["right"], -1.0)
+            lo_l, hi_l = _sole_box(feet["left"], 1.0)
+            lo_r, hi_r = _sole_box(feet["right"], -1.0)
             polygon = (np.minimum(lo_l, lo_r), np.maximum(hi_l, hi_r))
             contacts = [self.soles["left"], self.soles["right"]]
         swinging = plan.phase(t) in SWING_PHASES
@@ -181,8 +193,8 @@ class WboscKickController:
             upper = [balance] if self.torso is None else [balance, self.torso]
         tasks = list(upper)
         if single:
-            pos, vel, acc, yaw, yaw_rate = plan.foot_reference(t)
-            task = self.kick_tasks[kick]
+            pos, vel, acc, yaw, yaw_rate = motion.foot_reference(t)
+            task = self.kick_tasks[motion.foot]
             task.set_target(pos, pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.concatenate((vel, (0.0, 0.0, yaw_rate))),
                             np.concatenate((acc, np.zeros(3))))
             if self.torso is not None and self.config.torso_below_kick:
@@ -237,37 +249,125 @@ class WboscKickController:
             v[v_child] = v[v_parent]
         return q, v
 
-    def _make_plan(self, o: dict[str, np.ndarray], keep_foot: bool = False) -> KickPlan:
-        """The kick plan for the ball estimate and the command. Where the feet cannot take the commanded
-        direction (an outward kick would need the kick foot across the support foot), the direction is
-        turned towards straight ahead, up to ``DIRECTION_SLACK_DEG``, until they can."""
+    def _stance_foot(self, t: float) -> str:
+        """The foot that carries the robot at time t: the kick foot during a support step, else the other."""
+        if self.step is not None and t < self.step.t_done:
+            return self.plan.foot
+        return self.step.foot if self.step is not None else _other(self.plan.foot)
+
+    def com_reference(self, t: float) -> tuple[np.ndarray, float]:
+        """The CoM ground reference (robot frame, xy [m]) at time t and how far [0…1] the robot is crouched
+        onto one leg: from between the feet onto the kick foot while the support foot steps (if it does), then
+        onto the support foot for the kick, and back between the feet."""
+        plan, step = self.plan, self.step
+        feet = self._feet_at(t)
+        middle = 0.5 * (feet["left"] + feet["right"])
+        if step is not None and t < step.t_done:
+            weight = step.support_weight(t)
+            return middle + weight * (self._step_com_xy(feet, plan.foot) - middle), weight
+        center = feet[self._stance_foot(t)] + np.array((self.config.support_com_x, 0.0))
+        start = middle if step is None else self._step_com_xy(feet, plan.foot)
+        crouch = 1.0 if step is not None and t < plan.t_lift else plan.support_weight(t)
+        return plan.com_reference(t, center, start, middle), crouch
+
+    @staticmethod
+    def _step_com_xy(feet: dict[str, np.ndarray], stance: str) -> np.ndarray:
+        """CoM ground reference [m] while the support foot steps: over the stance sole's centre, moved inward
+        by ``STEP_COM_INWARD`` (less spread for the stepping leg, whose ankle roll would reach its limit)."""
+        return feet[stance] + np.array((nao.SOLE_CENTER_X, -_side(stance) * STEP_COM_INWARD))
+
+    def _feet_at(self, t: float) -> dict[str, np.ndarray]:
+        """The soles' ground positions (robot frame, xy [m]) while standing at time t (before/after the step)."""
+        feet = {side: p[:2].copy() for side, p in self._feet_start.items()}
+        if self.step is not None and t >= self.step.t_done:
+            feet[self.step.foot] = self.step.end[:2].copy()
+        return feet
+
+    def _make_plan(self, o: dict[str, np.ndarray], keep_foot: bool = False,
+                   keep_step: bool = False) -> tuple[SupportStep | None, KickPlan]:
+        """The support step (or None) and the kick plan for the ball estimate and the command.
+
+        Standing where it is, the robot turns the kick towards straight ahead (up to ``DIRECTION_SLACK_DEG``)
+        until the feet keep clear; that kick is taken if it fits (the leg reaches, the feet come no closer
+        than ``FEET_GAP − FIT_TOLERANCE``) and the calibration's strongest kick from there reaches
+        ``STRENGTH_MARGIN`` × the distance. Otherwise the support foot steps first (the first of
+        ``SUPPORT_STEPS`` after which such a kick exists, turned by ``SMALL_TURN_DEG`` at most: a step
+        forward brings a far ball into the range of the strong kicks); if none helps, the kick without a
+        step. ``keep_step``: the step is under way and only the kick after it is remade.
+
+        Outward steps (room for outward kicks) were tried and left out: with the CoM over the stance foot the
+        stepping leg's ankle roll reaches its limit (−22.8°) at 2 cm, the foot lands tilted and rolls under
+        load; moving the CoM inward far enough takes the capture point out of the sole."""
         ball = o["ball_position"].copy()
         cos_d, sin_d, distance = o["command"]
-        commanded = math.atan2(sin_d, cos_d)
-        speed = (self.config.strike_speed if self.config.strike_speed is not None
-                 else self.calibration.strike_speed(float(distance), float(ball[0] - NOMINAL_SPOT_X)))
-        step = math.radians(DIRECTION_STEP_DEG) * (1.0 if commanded < 0 else -1.0)
-        turns = [k * step for k in range(int(DIRECTION_SLACK_DEG / DIRECTION_STEP_DEG) + 1)
-                 if abs(k * step) <= abs(commanded) + 1e-9]
-        plans = []
-        for turn in turns:
-            plans.append(self._plan_for(ball, commanded + turn, float(distance), speed, keep_foot))
-            if plans[-1].reachable:
-                return plans[-1]
-        return plans[0]  # nothing fits: the commanded direction, flagged unreachable
+        commanded, distance = math.atan2(sin_d, cos_d), float(distance)
+        sign = 1.0 if commanded < 0 else -1.0
+        turns = [math.radians(k * DIRECTION_STEP_DEG) * sign
+                 for k in range(int(DIRECTION_SLACK_DEG / DIRECTION_STEP_DEG) + 1)
+                 if k * DIRECTION_STEP_DEG <= abs(math.degrees(commanded)) + 1e-9]
 
-    def _plan_for(self, ball: np.ndarray, direction: float, distance: float, speed: float,
-                  keep_foot: bool) -> KickPlan:
-        feet_xy = {side: p[:2] for side, p in self._feet_start.items()}
-        foot = self.plan.foot if keep_foot else choose_foot(ball, direction, feet_xy)
-        support = "right" if foot == "left" else "left"
+        def fits(step: SupportStep | None, plan: KickPlan) -> bool:
+            return (plan.in_reach and plan.clearance >= -FIT_TOLERANCE
+                    and (step is None or step.ball_clearance(ball) >= 0.0))
+
+        def search(displacement: tuple[float, float] | SupportStep | None, turns: list[float],
+                   foot: str | None = None) -> tuple[SupportStep | None, KickPlan, float]:
+            """The first reachable kick over the turns after the step, else the first that fits, else the
+            commanded one; and its strength [m]."""
+            candidates = [self._plan_for(ball, commanded + turn, distance, displacement, foot) for turn in turns]
+            return next((c for c in candidates if c[1].reachable and fits(*c[:2])),
+                        next((c for c in candidates if fits(*c[:2])), candidates[0]))
+
+        kept = self.plan.foot if keep_foot else None
+        if keep_step:
+            return search(self.step, turns, kept)[:2]
+        standing = search(None, turns, kept)
+        if fits(*standing[:2]) and standing[2] >= STRENGTH_MARGIN * distance:
+            return standing[:2]
+        small = [turn for turn in turns if abs(turn) <= math.radians(SMALL_TURN_DEG) + 1e-9]
+        for displacement in SUPPORT_STEPS:
+            for foot in [kept] if kept else ["left", "right"]:
+                step, plan, strongest = search(displacement, small, foot)
+                if fits(step, plan) and strongest >= STRENGTH_MARGIN * distance:
+                    return step, plan
+        return standing[:2]
+
+    def _plan_for(self, ball: np.ndarray, direction: float, distance: float,
+                  step_xy: tuple[float, float] | SupportStep | None,
+                  foot: str | None) -> tuple[SupportStep | None, KickPlan, float]:
+        """The kick with ``foot`` (None: the one ``choose_foot`` picks) after the support foot has stepped
+        ``step_xy`` (forward, outward [m]; a ``SupportStep``: that step; None: no step), and the calibration's
+        strongest kick [m] from there."""
+        feet = self._feet_at(0.0)
+        foot = foot or choose_foot(ball, direction, feet)
+        support = _other(foot)
+        if isinstance(step_xy, SupportStep) or step_xy is None:
+            step = step_xy
+        else:
+            shift = np.array((step_xy[0], _side(support) * step_xy[1]))
+            step = SupportStep(support, self._feet_start[support], shift, self.config.step_timing)
+        shift = np.zeros(2) if step is None else step.displacement
+        ball_offset = float(ball[0] - shift[0] - NOMINAL_SPOT_X)  # the ball as the calibration sees it
+        speed = (self.config.strike_speed if self.config.strike_speed is not None
+                 else self.calibration.strike_speed(distance, ball_offset))
         if self.config.aim_correction:
             direction -= math.radians(self.calibration.aim_offset_deg(foot))
         hip = self.dyn.frame_pose(self.hips[foot]).translation.copy()
         hip[0] += self.config.support_com_x - self.dyn.com[0]  # where the hip will be on one leg (CoM moved, crouched)
+        hip[:2] += shift  # the hip follows the support foot
         hip[2] -= CROUCH
-        return KickPlan(foot, self._feet_start[foot], ball, direction, distance, hip, self.config.timing, speed,
-                        feet_xy[support])
+        plan = KickPlan(foot, self._feet_start[foot], ball, direction, distance, hip, self.config.timing, speed,
+                        feet[support] + shift, t_start=0.0 if step is None else step.t_done)
+        strongest = math.inf if self.calibration is None else self.calibration.max_distance(ball_offset)
+        return step, plan, strongest
+
+
+def _other(foot: str) -> str:
+    return "right" if foot == "left" else "left"
+
+
+def _side(foot: str) -> float:
+    return 1.0 if foot == "left" else -1.0
 
 
 @register_controller("wbosc-cmm", "WBOSC kick, centroidal-momentum balance, black-box interface")
