@@ -198,3 +198,57 @@ def test_env_vision_modes_track_the_ball(mode):
     assert obs[slice(*layout["ball_visible"])][0] == 1.0
     assert np.linalg.norm(est - info["task"].ball_xy) < 0.02
     env.close()
+
+
+def test_camera_pose_estimate_follows_a_support_step():
+    """The WBOSC kick steps the support foot 2 cm forward first: once that foot carries the robot, the camera
+    pose comes from where it landed, not from where it stood at reset."""
+    from controllers import make_controller
+    from nao_kick_env.scenario import KickTask
+    from nao_kick_env.vision.projection import CameraPoseEstimator
+
+    env = NaoKickEnv(noise="none")
+    ctrl = make_controller("wbosc-cmm", env)
+    readings = []
+    observe = env.ball_observer.observe
+    env.ball_observer.observe = lambda reading: (readings.append(reading), observe(reading))[1]
+    obs, info = env.reset(seed=0, options={"task": KickTask("right", np.array((0.2775, -0.0849)),
+                                                            math.radians(19.6), 3.55)})
+    ctrl.reset(obs, info)
+    assert ctrl.step is not None
+    while env.sim.time < ctrl.plan.t_lift + 0.05:  # stepped, weight moved onto the stepped foot, kick foot up
+        obs, *_ = env.step(ctrl.act(obs))
+    pose = CameraPoseEstimator(default_cameras())
+    pose.reset(readings[0])
+    for reading in readings[1:]:
+        pose.update(reading)
+    frame = (env._robot_origin, env._robot_rot)
+    stepped = 0 if ctrl.step.foot == "left" else 1
+    true_foot = frame[1].T @ (env.sim.sole_positions()[stepped, :2] - frame[0])
+    np.testing.assert_allclose(pose._feet_ground[stepped, :2], true_foot, atol=0.003)
+    site = env.sim.model.site(pose.cameras["bottom"].frame).id
+    true_cam = frame[1].T @ (env.sim.data.site_xpos[site, :2] - frame[0])
+    assert np.linalg.norm(pose.camera_pose("bottom").position[:2] - true_cam) < 0.005
+
+
+def test_an_episode_seen_through_the_cameras_does_not_depend_on_the_one_before():
+    """Seeded determinism with ``ball_obs="vision"``: the same seed gives the same observations in a fresh env
+    and in one that ran another episode first (state left over from it — which camera to try next — changed
+    a kick's outcome in multi-episode evaluation)."""
+    def observations(env: NaoKickEnv, seed: int, steps: int) -> np.ndarray:
+        obs, _ = env.reset(seed=seed)
+        rows = [obs]
+        for _ in range(steps):
+            obs, *_ = env.step(np.zeros(25, np.float32))
+            rows.append(obs)
+        return np.array(rows)
+
+    used = NaoKickEnv(noise="none", ball_obs="vision")
+    fresh = NaoKickEnv(noise="none", ball_obs="vision")
+    try:
+        used.reset(seed=5)
+        used.ball_observer._alternate = "top"  # as the ball lost at the end of an episode can leave it
+        np.testing.assert_array_equal(observations(used, 43, 60), observations(fresh, 43, 60))
+    finally:
+        used.close()
+        fresh.close()

@@ -135,6 +135,8 @@ class VisionObserver(_FrameObserver):
 
     def _start(self, reading: SensorReading) -> None:
         self.pose.reset(reading)
+        self._alternate = "bottom"  # per episode: which camera a lost ball is looked for in next
+        self.last_frame = self.last_detection = None
 
     def choose_camera(self) -> str:
         """The camera that should see the predicted ball (bottom preferred); alternate when lost."""

@@ -2,8 +2,10 @@
 
 The robot frame is the episode's frame (torso ground projection at reset, x forward). The torso orientation
 comes from the IMU's roll/pitch estimate (``Angles``; yaw is taken as 0: the robot does not turn), its
-position from the kinematics of the support foot (the foot with more FSR load), assumed not to slip since
-reset. Camera poses then follow from the head-chain kinematics of the encoder readings.
+position from the kinematics of the support foot (the foot that carries more than ``SUPPORT_SWITCH_SHARE`` of
+the FSR load, else the previous one), assumed not to slip while it supports; a foot that takes over the
+support (after a step, or put down again after a kick) is placed on the ground where the kinematics puts it
+then. Camera poses follow from the head-chain kinematics of the encoder readings.
 
 A ball's distance is measured twice: where the ray through the ball centre meets the plane of ball centres
 (z = radius), and from the ball's apparent size; the two are fused by their variances (the ray is precise
@@ -23,6 +25,7 @@ from nao_kick_env.sensors.sensors import SensorReading
 from nao_kick_env.vision.camera import CameraSpec, sphere_from_image
 from nao_kick_env.vision.detector import Detection
 
+SUPPORT_SWITCH_SHARE = 0.6  # the other foot becomes the support when it carries this share of the FSR load
 ANGLE_STD = 0.01  # [rad] assumed uncertainty of the camera's depression angle (IMU + encoders)
 RADIUS_STD_PX = 0.5  # [px] assumed uncertainty of the fitted radius
 
@@ -52,6 +55,7 @@ class CameraPoseEstimator:
         self._camera_frames = {name: self.kin.frame_id(spec.frame) for name, spec in cameras.items()}
         self._soles = (self.kin.frame_id("l_sole"), self.kin.frame_id("r_sole"))
         self._feet_ground = np.zeros((2, 3))
+        self._support = 0
         self.torso_rotation = np.eye(3)
         self.torso_position = np.zeros(3)
 
@@ -61,6 +65,7 @@ class CameraPoseEstimator:
         feet = np.array([self.torso_rotation @ self.kin.pose(f)[1] for f in self._soles])
         feet[:, 2] = 0.0  # the torso stands above the origin at the height its feet give
         self._feet_ground = feet
+        self._support = 0 if reading.fsr[:4].sum() >= reading.fsr[4:].sum() else 1
         self.update(reading)
 
     def _update_kinematics(self, reading: SensorReading) -> None:
@@ -71,9 +76,18 @@ class CameraPoseEstimator:
     def update(self, reading: SensorReading) -> None:
         """New torso pose estimate from one sensor reading."""
         self._update_kinematics(reading)
-        support = 0 if reading.fsr[:4].sum() >= reading.fsr[4:].sum() else 1
-        sole_in_torso = self.kin.pose(self._soles[support])[1]
-        self.torso_position = self._feet_ground[support] - self.torso_rotation @ sole_in_torso
+        loads = np.array((reading.fsr[:4].sum(), reading.fsr[4:].sum()))
+        self.torso_position = self._torso_above(self._support)
+        other = 1 - self._support
+        if loads[other] > SUPPORT_SWITCH_SHARE * max(float(loads.sum()), 1e-9):  # the other foot takes over
+            landed = self.torso_position + self.torso_rotation @ self.kin.pose(self._soles[other])[1]
+            self._feet_ground[other] = (landed[0], landed[1], 0.0)
+            self._support = other
+            self.torso_position = self._torso_above(other)
+
+    def _torso_above(self, foot: int) -> np.ndarray:
+        """Torso position [m] (robot frame) from the kinematics of foot ``foot`` (0 left, 1 right) on the ground."""
+        return self._feet_ground[foot] - self.torso_rotation @ self.kin.pose(self._soles[foot])[1]
 
     def camera_pose(self, camera: str) -> CameraPose:
         rot, pos = self.kin.pose(self._camera_frames[camera])
