@@ -204,7 +204,8 @@ class WboscKickController:
                 tasks = [*upper, task] if self.config.balance_first else [task, *upper]
         tasks.append(self.posture)
         try:
-            sol = solve(self.dyn, contacts, tasks)
+            with np.errstate(over="ignore", invalid="ignore"):  # a diverged estimate: caught as non-finite below
+                sol = solve(self.dyn, contacts, tasks)
         except np.linalg.LinAlgError:
             return None
         return sol if np.isfinite(sol.torque).all() else None
