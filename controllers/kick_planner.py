@@ -70,8 +70,9 @@ class HermiteSegment:
         return p, v, a
 
 
-def smoothstep(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
+def smoothstep(s: float | np.ndarray) -> float | np.ndarray:
+    """3s² − 2s³ on [0, 1], clamped outside (a float, or an array elementwise)."""
+    s = min(max(s, 0.0), 1.0) if isinstance(s, float) else np.clip(s, 0.0, 1.0)
     return s * s * (3 - 2 * s)
 
 
@@ -162,11 +163,29 @@ class KickPlan:
     def _worst_clearance(self, support_xy: np.ndarray) -> tuple[float, float]:
         """(time, clearance [m]) of the closest approach of the kick footprint to the support sole."""
         times = np.linspace(self.t_lift, self.t_recovered, CLEARANCE_SAMPLES)
-        poses = [self.foot_reference(float(t)) for t in times]
-        clearance = feet_clearance(self.foot, np.array([p[0][:2] for p in poses]), np.array([p[3] for p in poses]),
-                                   support_xy)
+        positions, yaws = self.sample(times)
+        clearance = feet_clearance(self.foot, positions[:, :2], yaws, support_xy)
         k = int(np.argmin(clearance))
         return float(times[k]), float(clearance[k])
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Kick sole positions (N, 3) [m] and yaws (N,) [rad] at ``times`` [s] within the foot's flight
+        (``foot_reference`` for many times at once)."""
+        times = np.asarray(times, dtype=float)
+        segments = self.segments
+        k = np.minimum(np.searchsorted([seg.t1 for seg in segments], times, side="right"), len(segments) - 1)
+        t0, t1 = np.array([seg.t0 for seg in segments])[k], np.array([seg.t1 for seg in segments])[k]
+        h = (t1 - t0)[:, None]
+        s = np.clip((times - t0) / (t1 - t0), 0.0, 1.0)[:, None]
+        p0, p1 = np.array([seg.p0 for seg in segments])[k], np.array([seg.p1 for seg in segments])[k]
+        v0, v1 = np.array([seg.v0 for seg in segments])[k], np.array([seg.v1 for seg in segments])[k]
+        positions = ((2 * s**3 - 3 * s**2 + 1) * p0 + (s**3 - 2 * s**2 + s) * h * v0
+                     + (-2 * s**3 + 3 * s**2) * p1 + (s**3 - s**2) * h * v1)
+        turn_in = smoothstep((times - self.t_lift) / (self.t_retracted - self.t_lift))
+        turn_out = 1.0 - smoothstep((times - self.t_wrapped) / (self.t_recovered - self.t_wrapped))
+        yaws = self.direction * np.where(times < self.t_retracted, turn_in,
+                                         np.where(times < self.t_wrapped, 1.0, turn_out))
+        return positions, yaws
 
     def phase(self, t: float) -> str:
         for name, end in (("shift", self.t_lift), ("lift", self.t_retracted), ("swing", self.t_strike),

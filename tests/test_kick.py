@@ -188,3 +188,13 @@ def test_keyframe_kick_replays_open_loop_and_touches_the_nominal_ball():
         if terminated or truncated:
             break
     assert not info["fell"] and info["ball_contacts"] == 1
+
+
+def test_batched_trajectory_samples_equal_the_reference_at_each_time():
+    plan = _plan(direction=0.3)
+    times = np.linspace(plan.t_lift, plan.t_placed - 1e-6, 97)
+    positions, yaws = plan.sample(times)
+    for t, p, yaw in zip(times, positions, yaws, strict=True):
+        ref = plan.foot_reference(float(t))
+        np.testing.assert_allclose(p, ref[0], atol=1e-12)
+        assert yaw == pytest.approx(ref[3], abs=1e-12)
