@@ -120,6 +120,10 @@ class WboscKickController:
         self.interface.reset()
         self.dyn.update(self.estimator.q, self.estimator.v)
         self._feet_start = {s: self.dyn.frame_pose(f).translation.copy() for s, f in self.soles.items()}
+        # the hips on one leg, as plans expect them: the CoM moved support_com_x ahead of the ankle, crouched
+        # (from the standing pose, so a plan remade while the robot moves sees the same reach)
+        on_one_leg = np.array((self.config.support_com_x - self.dyn.com[0], 0.0, -CROUCH))
+        self._hips_on_one_leg = {s: self.dyn.frame_pose(f).translation + on_one_leg for s, f in self.hips.items()}
         self.com_height = float(self.dyn.com[2])
         self.step: SupportStep | None = None
         self.step, self.plan = self._make_plan(o)
@@ -353,10 +357,7 @@ class WboscKickController:
                  else self.calibration.strike_speed(distance, ball_offset))
         if self.config.aim_correction:
             direction -= math.radians(self.calibration.aim_offset_deg(foot))
-        hip = self.dyn.frame_pose(self.hips[foot]).translation.copy()
-        hip[0] += self.config.support_com_x - self.dyn.com[0]  # where the hip will be on one leg (CoM moved, crouched)
-        hip[:2] += shift  # the hip follows the support foot
-        hip[2] -= CROUCH
+        hip = self._hips_on_one_leg[foot] + np.array((*shift, 0.0))  # the hip follows the support foot
         plan = KickPlan(foot, self._feet_start[foot], ball, direction, distance, hip, self.config.timing, speed,
                         feet[support] + shift, t_start=0.0 if step is None else step.t_done)
         strongest = math.inf if self.calibration is None else self.calibration.max_distance(ball_offset)
