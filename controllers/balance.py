@@ -69,7 +69,7 @@ class CapturePointBalance(_MomentumBalance):
 
     name = "capture_point"
 
-    def __init__(self, k_xi: float = 12.0, kp_z: float = 100.0, kd_z: float = 20.0, k_angular: float = 2.0,
+    def __init__(self, k_xi: float = 24.0, kp_z: float = 100.0, kd_z: float = 20.0, k_angular: float = 2.0,
                  angular_axes: tuple[int, ...] = (0, 1, 2), swing_free_axes: tuple[int, ...] = (1,)) -> None:
         super().__init__(k_angular, angular_axes, swing_free_axes)
         self.k_xi = k_xi
