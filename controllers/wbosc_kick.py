@@ -3,7 +3,9 @@
 Priorities (highest first): the support contact (constraint), balance, the torso upright (optional), the
 kick-foot trajectory, the joint posture (whose head targets keep the ball in the bottom camera);
 ``balance_first=False`` puts the foot above balance. The strike speed and the aim come from the kick
-calibration. Registered as ``wbosc-cp`` and ``wbosc-cmm``.
+calibration. Where the kick does not fit from where the robot stands, the support foot steps first
+(``support_step.py``; during the step the kick foot carries the robot). Registered as ``wbosc-cp`` and
+``wbosc-cmm``.
 """
 
 from __future__ import annotations
@@ -125,7 +127,7 @@ class WboscKickController:
         on_one_leg = np.array((self.config.support_com_x - self.dyn.com[0], 0.0, -CROUCH))
         self._hips_on_one_leg = {s: self.dyn.frame_pose(f).translation + on_one_leg for s, f in self.hips.items()}
         self.com_height = float(self.dyn.com[2])
-        self.step: SupportStep | None = None
+        self.step: SupportStep | None = None  # planning reads the feet, which a step would move
         self.step, self.plan = self._make_plan(o)
         self._ball_seen = bool(o["ball_visible"][0] > 0)  # else the first plan is a guess: re-plan at first sight
         self.last_solution = None
