@@ -3,7 +3,9 @@ same run, and env steps/s with the WBOSC in the loop.
 
 The WBOSC step is the controller's whole ``act``: state estimation, dynamics update, kick plan, balance +
 kick-foot + posture tasks, the prioritized solve and the τ → q_des interface. The dynamics floor is the
-Pinocchio calls alone (all terms, Cholesky, M⁻¹, centroidal momentum rate) at the same states.
+Pinocchio calls alone (all terms, Cholesky, M⁻¹, centroidal momentum rate) at the same states. The plan
+search (``reset``: standing candidates, then a support step) is timed over the standard scenario's first
+episodes: it runs again inside ``act`` when the ball estimate moves before lift-off.
 """
 
 from __future__ import annotations
@@ -48,8 +50,15 @@ def run(episodes: int = 3, balance: str = "cmm", interface: str = "blackbox") ->
                 floor_us.append((time.perf_counter() - f0) * 1e6)
             if terminated or truncated:
                 break
+    plan_ms = []
+    for seed in range(1, 21):  # the plan search over the standard scenario
+        obs, info = env.reset(seed=seed)
+        t0 = time.perf_counter()
+        ctrl.reset(obs, info)
+        plan_ms.append((time.perf_counter() - t0) * 1e3)
     env.close()
     return {"benchmark": "wbosc", "balance": balance, "interface": interface, "episodes": episodes,
             "single_support_steps": len(step_us),
             "wbosc_step_us_median": float(np.median(step_us)), "wbosc_step_us_p99": float(np.percentile(step_us, 99)),
-            "dynamics_floor_us": float(np.median(floor_us)), "env_steps_per_s_with_wbosc": steps / loop_time}
+            "dynamics_floor_us": float(np.median(floor_us)), "env_steps_per_s_with_wbosc": steps / loop_time,
+            "plan_search_ms_median": float(np.median(plan_ms)), "plan_search_ms_max": float(np.max(plan_ms))}
