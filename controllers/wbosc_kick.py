@@ -36,7 +36,7 @@ NOMINAL_SPOT_X = KickScenario().kick_spot_x  # [m] the calibration's ball offset
 DIRECTION_SLACK_DEG = 8.0  # [deg] how far the kick may turn from the commanded direction to fit the feet
 DIRECTION_STEP_DEG = 2.0  # [deg] steps of that search
 SMALL_TURN_DEG = 4.0  # [deg] the most a kick after a support step turns from the commanded direction
-SUPPORT_STEPS = ((0.02, 0.0),)  # [m] (forward, outward) support-foot steps tried, in this order (see _make_plan)
+MAX_SUPPORT_STEP = 0.06  # [m] the longest support step a config may ask for (about a NAO walking step)
 FIT_TOLERANCE = 0.004  # [m] a kick fits if its feet come this much closer than FEET_GAP at most
 STRENGTH_MARGIN = 1.1  # a kick is planned from where the calibration's strongest kick goes this much farther
 STEP_COM_INWARD = 0.015  # [m] see _step_com_xy
@@ -53,6 +53,8 @@ class WboscConfig:
     balance_enabled: bool = True  # False: no balance task (the push experiment's "balance off")
     timing: KickTiming = field(default_factory=KickTiming)
     step_timing: StepTiming = field(default_factory=StepTiming)
+    support_steps: tuple[tuple[float, float], ...] = ((0.02, 0.0),)  # [m] (forward, outward) support-foot steps
+    # tried, in this order, where the kick does not fit standing (see _make_plan); () never steps
     support_com_x: float = 0.065  # [m] CoM reference ahead of the support ankle on one leg: far forward in the
     # sole (it ends at 0.11 m), so the hip moves forward and gives the kick leg reach
     strike_speed: float | None = None  # [m/s] fixed strike speed; None: from the kick calibration
@@ -73,6 +75,10 @@ class WboscConfig:
             raise ValueError(f"interface must be 'blackbox' or 'integration', got {self.interface!r}")
         if self.strike_speed is not None and not self.strike_speed > 0:
             raise ValueError(f"strike_speed must be > 0 m/s, got {self.strike_speed}")
+        for step in self.support_steps:
+            if len(step) != 2 or not (abs(step[0]) <= MAX_SUPPORT_STEP and 0.0 <= step[1] <= MAX_SUPPORT_STEP):
+                raise ValueError(f"support_steps: each a (forward, outward ≥ 0) pair within {MAX_SUPPORT_STEP} m, "
+                                 f"got {step}")
         sole_back, sole_front = nao.SOLE_CENTER_X - nao.SOLE_SIZE[0] / 2, nao.SOLE_CENTER_X + nao.SOLE_SIZE[0] / 2
         if not sole_back + SUPPORT_MARGIN <= self.support_com_x <= sole_front - SUPPORT_MARGIN:
             raise ValueError(f"support_com_x must lie inside the sole ({sole_back + SUPPORT_MARGIN:.3f}…"
@@ -298,7 +304,7 @@ class WboscKickController:
         until the feet keep clear; that kick is taken if it fits (the leg reaches, the feet come no closer
         than ``FEET_GAP − FIT_TOLERANCE``) and the calibration's strongest kick from there reaches
         ``STRENGTH_MARGIN`` × the distance. Otherwise the support foot steps first (the first of
-        ``SUPPORT_STEPS`` after which such a kick exists, turned by ``SMALL_TURN_DEG`` at most: a step
+        ``config.support_steps`` after which such a kick exists, turned by ``SMALL_TURN_DEG`` at most: a step
         forward brings a far ball into the range of the strong kicks); if none helps, the kick without a
         step. ``keep_step``: the step is under way and only the kick after it is remade.
 
@@ -332,7 +338,7 @@ class WboscKickController:
         if fits(*standing[:2]) and standing[2] >= STRENGTH_MARGIN * distance:
             return standing[:2]
         small = [turn for turn in turns if abs(turn) <= math.radians(SMALL_TURN_DEG) + 1e-9]
-        for displacement in SUPPORT_STEPS:
+        for displacement in self.config.support_steps:
             for foot in [kept] if kept else ["left", "right"]:
                 step, plan, strongest = search(displacement, small, foot)
                 if fits(step, plan) and strongest >= STRENGTH_MARGIN * distance:

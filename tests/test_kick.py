@@ -159,6 +159,7 @@ def test_the_first_plan_from_an_unseen_ball_is_remade_with_a_free_foot_choice_at
 
 @pytest.mark.parametrize(("field", "value", "match"), [
     ("strike_speed", 0.0, "strike_speed"), ("support_com_x", 0.2, "support_com_x"), ("balance", "zmp", "balance"),
+    ("support_steps", ((0.1, 0.0),), "support_steps"), ("support_steps", ((0.0, -0.02),), "support_steps"),
 ])
 def test_bad_wbosc_configurations_name_the_field(field, value, match):
     from controllers.wbosc_kick import WboscConfig

@@ -10,7 +10,7 @@ import pytest
 from controllers import make_controller
 from controllers.kick_planner import feet_clearance, footprint_separation, sole_footprint
 from controllers.support_step import PRESS_DEPTH, STEP_HEIGHT, StepTiming, SupportStep
-from controllers.wbosc_kick import STRENGTH_MARGIN
+from controllers.wbosc_kick import STRENGTH_MARGIN, WboscConfig, WboscKickController
 from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.kick_metrics import DISTANCE_TOLERANCE
 from nao_kick_env.robot import nao_v5 as nao
@@ -65,9 +65,9 @@ def test_batched_clearance_equals_one_pose_at_a_time():
     assert float(footprint_separation(a, b)) == pytest.approx(0.1 - nao.SOLE_SIZE[1] + 2 * nao.SOLE_CENTER_Y_OUTBOARD)
 
 
-def _planned(task: KickTask):
+def _planned(task: KickTask, config: WboscConfig | None = None):
     env = NaoKickEnv(noise="none")
-    ctrl = make_controller("wbosc-cmm", env)
+    ctrl = make_controller("wbosc-cmm", env) if config is None else WboscKickController(env, config)
     obs, info = env.reset(seed=0, options={"task": task})
     ctrl.reset(obs, info)
     return env, ctrl, obs
@@ -102,10 +102,9 @@ def test_a_kick_too_weak_from_here_steps_forward_first_and_kicks_from_there():
     assert info["is_success"] and not info["fell"] and info["ball_contacts"] == 1
 
 
-def test_the_same_kick_standing_falls_short(monkeypatch):
+def test_the_same_kick_standing_falls_short():
     """The step is what makes the kick above succeed: without it the ball stops short."""
-    monkeypatch.setattr("controllers.wbosc_kick.SUPPORT_STEPS", ())
-    env, ctrl, obs = _planned(ANGLED_FAR)
+    env, ctrl, obs = _planned(ANGLED_FAR, WboscConfig(support_steps=()))
     assert ctrl.step is None
     info = _kick(env, ctrl, obs)
     assert not info["fell"] and info["ball_travel_m"] < (1 - DISTANCE_TOLERANCE) * ANGLED_FAR.distance
