@@ -49,6 +49,12 @@ class KickTiming:
     unshift: float = 0.6
 
 
+def _hermite_position(s, h, p0, v0, p1, v1):
+    """Cubic Hermite position at normalized time ``s`` of a segment of duration ``h`` (scalars or arrays)."""
+    return ((2 * s**3 - 3 * s**2 + 1) * p0 + (s**3 - 2 * s**2 + s) * h * v0
+            + (-2 * s**3 + 3 * s**2) * p1 + (s**3 - s**2) * h * v1)
+
+
 @dataclass
 class HermiteSegment:
     t0: float
@@ -61,10 +67,9 @@ class HermiteSegment:
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         h = self.t1 - self.t0
         s = min(max((t - self.t0) / h, 0.0), 1.0)
-        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
         d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
         a00, a10, a01, a11 = 12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2
-        p = h00 * self.p0 + h10 * h * self.v0 + h01 * self.p1 + h11 * h * self.v1
+        p = _hermite_position(s, h, self.p0, self.v0, self.p1, self.v1)
         v = (d00 * self.p0 + d10 * h * self.v0 + d01 * self.p1 + d11 * h * self.v1) / h
         a = (a00 * self.p0 + a10 * h * self.v0 + a01 * self.p1 + a11 * h * self.v1) / (h * h)
         return p, v, a
@@ -179,8 +184,7 @@ class KickPlan:
         s = np.clip((times - t0) / (t1 - t0), 0.0, 1.0)[:, None]
         p0, p1 = np.array([seg.p0 for seg in segments])[k], np.array([seg.p1 for seg in segments])[k]
         v0, v1 = np.array([seg.v0 for seg in segments])[k], np.array([seg.v1 for seg in segments])[k]
-        positions = ((2 * s**3 - 3 * s**2 + 1) * p0 + (s**3 - 2 * s**2 + s) * h * v0
-                     + (-2 * s**3 + 3 * s**2) * p1 + (s**3 - s**2) * h * v1)
+        positions = _hermite_position(s, h, p0, v0, p1, v1)
         turn_in = smoothstep((times - self.t_lift) / (self.t_retracted - self.t_lift))
         turn_out = 1.0 - smoothstep((times - self.t_wrapped) / (self.t_recovered - self.t_wrapped))
         yaws = self.direction * np.where(times < self.t_retracted, turn_in,

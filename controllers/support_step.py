@@ -1,9 +1,10 @@
 """A step of the support foot before a kick: the robot stands where the kick fits.
 
-Without a step some kicks cannot be made: an outward kick needs the kick foot inboard of the ball line,
-where its turned heel runs into the support foot, and a ball far ahead is met at the end of the leg's reach,
-too slowly. Moving the support foot outward and forward first (weight onto the kick foot, lift, put down
-displaced) makes room, the way a walking robot places its support foot before it kicks.
+From where the robot stands some kicks are cramped or weak: a ball far ahead, or an angled kick that needs
+the kick foot near the support foot, is met at the end of the leg's reach, too slowly. Moving the support
+foot first (weight onto the kick foot, lift, put down displaced — forward, as the WBOSC kick uses it) brings
+the ball into the strong part of the leg's range, the way a walking robot places its support foot before it
+kicks.
 
 Phases (durations [s] in ``StepTiming``): ``step_shift`` (the weight onto the kick foot, double support),
 ``step`` (the support foot in the air, a smooth arc of continuous velocity to its new place); then the kick

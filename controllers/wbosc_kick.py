@@ -184,7 +184,7 @@ class WboscKickController:
         self.dyn.update(q, v)
         self._look_at(ball_xy)
         feet = self._feet_at(t)
-        reference, crouch = self.com_reference(t)
+        reference, crouch = self._com_reference(t, feet)
         com_height = self.com_height - CROUCH * crouch
         if single:
             polygon = _sole_box(feet[stance], 1.0 if stance == "left" else -1.0)
@@ -264,16 +264,17 @@ class WboscKickController:
 
     def _stance_foot(self, t: float) -> str:
         """The foot that carries the robot at time t: the kick foot during a support step, else the other."""
-        if self.step is not None and t < self.step.t_done:
-            return self.plan.foot
-        return self.step.foot if self.step is not None else _other(self.plan.foot)
+        stepping = self.step is not None and t < self.step.t_done
+        return self.plan.foot if stepping else _other(self.plan.foot)
 
     def com_reference(self, t: float) -> tuple[np.ndarray, float]:
         """The CoM ground reference (robot frame, xy [m]) at time t and how far [0…1] the robot is crouched
         onto one leg: from between the feet onto the kick foot while the support foot steps (if it does), then
         onto the support foot for the kick, and back between the feet."""
+        return self._com_reference(t, self._feet_at(t))
+
+    def _com_reference(self, t: float, feet: dict[str, np.ndarray]) -> tuple[np.ndarray, float]:
         plan, step = self.plan, self.step
-        feet = self._feet_at(t)
         middle = 0.5 * (feet["left"] + feet["right"])
         if step is not None and t < step.t_done:
             weight = step.support_weight(t)
