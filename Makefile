@@ -7,14 +7,18 @@ export MUJOCO_GL ?= egl
 
 .PHONY: demo test test-slow lint bench model
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml setup.py controllers/wbosc_core.cpp
 	@ldconfig -p | grep -q 'libEGL_mesa.so.0' || { command -v apt-get >/dev/null && \
 		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri) \
 		|| echo "warning: no EGL (Mesa) found; rendering tests will fail"; }
+	@command -v g++ >/dev/null || { command -v apt-get >/dev/null && \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq g++) \
+		|| echo "warning: no C++ compiler; the WBOSC runs its Python implementation"; }
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e '.[dev]'
+	$(PY) -m pip install -q setuptools wheel pybind11 cmeel-eigen pin  # what the compiled WBOSC core builds with
+	$(PY) -m pip install -q --no-build-isolation -e '.[dev]'
 	touch $@
 
 demo: $(STAMP)

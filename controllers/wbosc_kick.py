@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from controllers import compiled
 from controllers.balance import BALANCE_CONTROLLERS
 from controllers.dynamics import NaoDynamics
 from controllers.estimation import StateEstimator
@@ -25,7 +26,7 @@ from controllers.kick_planner import REPLAN_DISTANCE, KickPlan, KickTiming, choo
 from controllers.registry import register_controller
 from controllers.support_step import StepTiming, SupportStep
 from controllers.tasks import FrameTask, OrientationTask, PostureTask
-from controllers.wbosc import WboscSolution, solve
+from controllers.wbosc import solve
 from nao_kick_env.action import LOWER, UPPER, targets_to_action
 from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.robot import nao_v5 as nao
@@ -67,10 +68,14 @@ class WboscConfig:
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
     predict_state: bool = True  # run the WBOSC on the state predicted for when the command takes effect
     oracle_state: bool = False  # debugging only: use MuJoCo's true state instead of the estimate
+    backend: str = "auto"  # "compiled" (wbosc_core.cpp) | "python" (the reference modules) | "auto": compiled
+    # where it is built; both compute the same torques (tests/test_wbosc_core.py)
 
     def __post_init__(self) -> None:
         if self.balance not in BALANCE_CONTROLLERS:
             raise ValueError(f"balance must be one of {sorted(BALANCE_CONTROLLERS)}, got {self.balance!r}")
+        if self.backend not in ("auto", "compiled", "python"):
+            raise ValueError(f"backend must be 'auto', 'compiled' or 'python', got {self.backend!r}")
         if self.interface not in ("blackbox", "integration"):
             raise ValueError(f"interface must be 'blackbox' or 'integration', got {self.interface!r}")
         if self.strike_speed is not None and not self.strike_speed > 0:
@@ -95,8 +100,13 @@ def _sole_box(center: np.ndarray, side: float) -> tuple[np.ndarray, np.ndarray]:
 class WboscKickController:
     def __init__(self, env: NaoKickEnv, config: WboscConfig | None = None) -> None:
         self.env, self.config = env, config or WboscConfig()
-        self.dyn = NaoDynamics()
-        self.estimator = StateEstimator(self.dyn, env.dt)
+        self.dyn = NaoDynamics()  # planning, and the hot path of the python backend
+        use_core = self.config.backend == "compiled" or (self.config.backend == "auto" and compiled.available())
+        self.backend = "compiled" if use_core else "python"
+        self.core = compiled.make_core(self.dyn, env.dt) if use_core else None
+        # the per-cycle state (update, frame poses, CoM, momentum), the estimator and the solve of the backend
+        self._hot = self.core if use_core else self.dyn
+        self.estimator = compiled.CompiledEstimator(self.core) if use_core else StateEstimator(self.dyn, env.dt)
         self.balance = BALANCE_CONTROLLERS[self.config.balance]()
         gains = ServoGains.load()
         self.interface = (BlackBoxInterface(gains) if self.config.interface == "blackbox"
@@ -136,7 +146,7 @@ class WboscKickController:
         self.step: SupportStep | None = None  # planning reads the feet, which a step would move
         self.step, self.plan = self._make_plan(o)
         self._ball_seen = bool(o["ball_visible"][0] > 0)  # else the first plan is a guess: re-plan at first sight
-        self.last_solution = None
+        self.last_qdd: np.ndarray | None = None  # the previous cycle's constrained accelerations
         self.failures = 0  # control cycles whose solve broke down
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -157,32 +167,35 @@ class WboscKickController:
             self.step, self.plan = self._make_plan(o, keep_foot=True, keep_step=True)
         delay = self.env.timing.command_delay * self.env.dt
         joints = o["joint_position"]
-        if (self.config.predict_state and self.last_solution is not None and delay > 0
-                and np.isfinite(self.last_solution.qdd).all()):
+        if self.config.predict_state and self.last_qdd is not None and delay > 0:
             # the command acts after the delay: predict the state there with the previous command's q̈
-            qdd = self.last_solution.qdd
+            qdd = self.last_qdd
             q = pin.integrate(self.dyn.model, q, v * delay + 0.5 * qdd * delay * delay)
             v = v + qdd * delay
             joints = q[self.dyn.lola_q]
         ball = o["ball_position"] if o["ball_visible"][0] > 0 else self.plan.ball_xy
         sol = self._solve_at(q, v, t, ball)
-        self.last_solution = sol
         if sol is None:  # the estimate or the solve broke down (a fall under way): hold the posture, stiff
+            self.last_qdd = None
             self.failures += 1
             return self._action(o["joint_position"])
+        torque, qdd = sol
+        self.last_qdd = qdd
         act = self.dyn.lola_v
-        return self._action(self.interface.targets(joints, v[act], sol.torque, sol.qdd[act], self.env.dt))
+        return self._action(self.interface.targets(joints, v[act], torque, qdd[act], self.env.dt))
 
-    def _solve_at(self, q: np.ndarray, v: np.ndarray, t: float, ball_xy: np.ndarray) -> WboscSolution | None:
-        """The prioritized torques at state (q, v) and plan time t, the head turned towards the ball estimate
-        ``ball_xy``; ``None`` if the solve breaks down."""
+    def _solve_at(self, q: np.ndarray, v: np.ndarray, t: float, ball_xy: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray] | None:
+        """The prioritized torques (LoLA order) [N·m] and the accelerations q̈ they produce at state (q, v) and
+        plan time t, the head turned towards the ball estimate ``ball_xy``; ``None`` if the solve breaks down."""
         plan, step = self.plan, self.step
         stepping = step is not None and t < step.t_done
         stance = self._stance_foot(t)
         motion = step if stepping else plan  # what moves the foot in the air now
         single = motion.single_support(t)
-        self.dyn.update(q, v)
-        self._look_at(ball_xy)
+        hot = self._hot
+        hot.update(q, v)
+        self._look_at(q, ball_xy)
         feet = self._feet_at(t)
         reference, crouch = self._com_reference(t, feet)
         com_height = self.com_height - CROUCH * crouch
@@ -195,9 +208,9 @@ class WboscKickController:
             polygon = (np.minimum(lo_l, lo_r), np.maximum(hi_l, hi_r))
             contacts = [self.soles["left"], self.soles["right"]]
         swinging = plan.phase(t) in SWING_PHASES
-        balance = self.balance.update(self.dyn, reference, com_height, polygon, swinging)
+        balance = self.balance.update(hot, reference, com_height, polygon, swinging)
         if self.torso is not None:  # upright: roll and pitch to zero, the yaw left as it is
-            rot = self.dyn.frame_pose(self.torso.frame_id).rotation
+            rot = hot.frame_pose(self.torso.frame_id).rotation
             self.torso.target = pin.rpy.rpyToMatrix(0.0, 0.0, math.atan2(rot[1, 0], rot[0, 0]))
         if not self.config.balance_enabled:
             upper = [] if self.torso is None else [self.torso]
@@ -217,20 +230,24 @@ class WboscKickController:
         tasks.append(self.posture)
         try:
             with np.errstate(over="ignore", invalid="ignore"):  # a diverged estimate: caught as non-finite below
-                sol = solve(self.dyn, contacts, tasks)
+                if self.core is not None:
+                    torque, qdd = compiled.solve(self.core, contacts, tasks)
+                else:
+                    sol = solve(self.dyn, contacts, tasks)
+                    torque, qdd = sol.torque, sol.qdd
         except np.linalg.LinAlgError:
             return None
-        return sol if np.isfinite(sol.torque).all() else None
+        return (torque, qdd) if np.isfinite(torque).all() and np.isfinite(qdd).all() else None
 
-    def _look_at(self, ball_xy: np.ndarray) -> None:
+    def _look_at(self, q: np.ndarray, ball_xy: np.ndarray) -> None:
         """Posture targets of HeadYaw/HeadPitch that centre the ball in the bottom camera (the ball near the
         feet is at the edge of its 61° × 48° view with the head straight)."""
-        camera = self.dyn.frame_pose(self._gaze_camera)
+        camera = self._hot.frame_pose(self._gaze_camera)
         to_ball = camera.rotation.T @ (np.array((*ball_xy, nao.BALL_RADIUS)) - camera.translation)  # camera frame
         yaw_error = math.atan2(to_ball[1], to_ball[0])
         pitch_error = math.atan2(-to_ball[2], math.hypot(to_ball[0], to_ball[1]))  # + = the ball is below
         target = self.posture.target
-        target[self._head] = np.clip(self.dyn.q[self._head_q] + (yaw_error, pitch_error), *self._head_limits)
+        target[self._head] = np.clip(q[self._head_q] + (yaw_error, pitch_error), *self._head_limits)
 
     def _action(self, targets: np.ndarray) -> np.ndarray:
         action = targets_to_action(np.clip(targets, LOWER, UPPER)).astype(np.float32)
