@@ -1,8 +1,9 @@
 """Build of the optional compiled WBOSC core (controllers/wbosc_core.cpp); everything else is in pyproject.toml.
 
-The core compiles against the Pinocchio headers and library of the ``pin`` wheel (its cmeel prefix), the
-Eigen headers of ``cmeel-eigen`` and pybind11. It is optional: where it does not build, the install goes on
-and the controllers run the Python implementation (``WboscConfig.backend``).
+The core compiles against the Pinocchio headers of the ``pin`` wheel (its cmeel prefix), the Eigen headers
+of ``cmeel-eigen`` and pybind11, for the CPU it is built on (``-march=native``: build it where it runs). It is
+optional: where it does not build, the install goes on and the controllers run the Python
+implementation (``WboscConfig.backend``).
 """
 
 import importlib.util
@@ -26,15 +27,12 @@ core = Pybind11Extension(
     "controllers._wbosc_core",
     ["controllers/wbosc_core.cpp"],
     include_dirs=[str(prefix / "include"), str(prefix / "include" / "eigen3")],
-    library_dirs=[str(prefix / "lib")],
-    libraries=["pinocchio_default"],
-    # the build's prefix, and the installed wheel's next to this package (libpinocchio_default is loaded anyway
-    # once pinocchio is imported, which controllers/compiled.py does first)
-    runtime_library_dirs=[str(prefix / "lib"), "$ORIGIN/../cmeel.prefix/lib"],
+    # Pinocchio header-only (its templates instantiated here, nothing linked from libpinocchio_default): the
+    # core may then use this CPU's vector instructions without breaking Eigen's alignment ABI with the library
     define_macros=[("BOOST_MPL_LIMIT_LIST_SIZE", "30"), ("BOOST_MPL_LIMIT_VECTOR_SIZE", "30"),
                    ("BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", None), ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
-                   ("PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", None), ("NDEBUG", None)],
-    extra_compile_args=["-O3"],
+                   ("NDEBUG", None)],
+    extra_compile_args=["-O3", "-march=native"],
     cxx_std=17,
 )
 core.optional = True

@@ -49,14 +49,17 @@ class KickTiming:
     unshift: float = 0.6
 
 
-def _hermite_position(s, h, p0, v0, p1, v1):
-    """Cubic Hermite position at normalized time ``s`` of a segment of duration ``h`` (scalars or arrays)."""
-    return ((2 * s**3 - 3 * s**2 + 1) * p0 + (s**3 - 2 * s**2 + s) * h * v0
-            + (-2 * s**3 + 3 * s**2) * p1 + (s**3 - s**2) * h * v1)
+def _position_weights(s):
+    """Cubic Hermite weights of (p0, h·v0, p1, h·v1) for the position at normalized time ``s`` (scalar or array)."""
+    s2 = s * s
+    s3 = s2 * s
+    return 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
 
 
-@dataclass
+@dataclass(frozen=True)
 class HermiteSegment:
+    """Cubic Hermite segment of a 3-D path from (p0 [m], v0 [m/s]) at t0 [s] to (p1, v1) at t1 [s]."""
+
     t0: float
     t1: float
     p0: np.ndarray
@@ -64,14 +67,19 @@ class HermiteSegment:
     v0: np.ndarray
     v1: np.ndarray
 
+    def __post_init__(self) -> None:
+        h = self.t1 - self.t0
+        # (4, 3) weights of the Hermite basis: a position, velocity and acceleration cost one product
+        object.__setattr__(self, "coefficients", np.array((self.p0, h * self.v0, self.p1, h * self.v1)))
+
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         h = self.t1 - self.t0
         s = min(max((t - self.t0) / h, 0.0), 1.0)
-        d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
-        a00, a10, a01, a11 = 12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2
-        p = _hermite_position(s, h, self.p0, self.v0, self.p1, self.v1)
-        v = (d00 * self.p0 + d10 * h * self.v0 + d01 * self.p1 + d11 * h * self.v1) / h
-        a = (a00 * self.p0 + a10 * h * self.v0 + a01 * self.p1 + a11 * h * self.v1) / (h * h)
+        s2 = s * s
+        basis = np.array((_position_weights(s),  # and its first and second time derivatives:
+                          ((6 * s2 - 6 * s) / h, (3 * s2 - 4 * s + 1) / h, (-6 * s2 + 6 * s) / h, (3 * s2 - 2 * s) / h),
+                          ((12 * s - 6) / h**2, (6 * s - 4) / h**2, (-12 * s + 6) / h**2, (6 * s - 2) / h**2)))
+        p, v, a = basis @ self.coefficients
         return p, v, a
 
 
@@ -180,11 +188,9 @@ class KickPlan:
         segments = self.segments
         k = np.minimum(np.searchsorted([seg.t1 for seg in segments], times, side="right"), len(segments) - 1)
         t0, t1 = np.array([seg.t0 for seg in segments])[k], np.array([seg.t1 for seg in segments])[k]
-        h = (t1 - t0)[:, None]
-        s = np.clip((times - t0) / (t1 - t0), 0.0, 1.0)[:, None]
-        p0, p1 = np.array([seg.p0 for seg in segments])[k], np.array([seg.p1 for seg in segments])[k]
-        v0, v1 = np.array([seg.v0 for seg in segments])[k], np.array([seg.v1 for seg in segments])[k]
-        positions = _hermite_position(s, h, p0, v0, p1, v1)
+        s = np.clip((times - t0) / (t1 - t0), 0.0, 1.0)
+        coefficients = np.array([seg.coefficients for seg in segments])[k]  # (N, 4, 3)
+        positions = np.einsum("nk,nkj->nj", np.stack(_position_weights(s), axis=-1), coefficients)
         turn_in = smoothstep((times - self.t_lift) / (self.t_retracted - self.t_lift))
         turn_out = 1.0 - smoothstep((times - self.t_wrapped) / (self.t_recovered - self.t_wrapped))
         yaws = self.direction * np.where(times < self.t_retracted, turn_in,

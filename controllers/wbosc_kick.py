@@ -90,11 +90,12 @@ class WboscConfig:
                              f"{sole_front - SUPPORT_MARGIN:.3f} m), got {self.support_com_x}")
 
 
+_SOLE_HALF = np.array(nao.SOLE_SIZE) / 2 - SUPPORT_MARGIN  # [m] half the sole, less the CoP margin
+
+
 def _sole_box(center: np.ndarray, side: float) -> tuple[np.ndarray, np.ndarray]:
-    cx = center[0] + nao.SOLE_CENTER_X
-    cy = center[1] + side * nao.SOLE_CENTER_Y_OUTBOARD
-    half = np.array(nao.SOLE_SIZE) / 2 - SUPPORT_MARGIN
-    return np.array((cx, cy)) - half, np.array((cx, cy)) + half
+    middle = np.array((center[0] + nao.SOLE_CENTER_X, center[1] + side * nao.SOLE_CENTER_Y_OUTBOARD))
+    return middle - _SOLE_HALF, middle + _SOLE_HALF
 
 
 class WboscKickController:
@@ -118,7 +119,7 @@ class WboscKickController:
         self._gaze_camera = self.dyn.frame_id("CameraBottom_frame")
         self._head = [LOLA_JOINTS.index("HeadYaw"), LOLA_JOINTS.index("HeadPitch")]
         self._head_q = np.asarray(self.dyn.lola_q)[self._head]
-        self._head_limits = (LOWER[self._head], UPPER[self._head])
+        self._head_limits = (LOWER[self._head].tolist(), UPPER[self._head].tolist())
         self.kick_tasks = {side: FrameTask(f"kick_{side}", f"{side[0]}_sole", self.dyn, *self.config.kick_gains)
                            for side in ("left", "right")}
         self.soles = {"left": self.dyn.frame_id("l_sole"), "right": self.dyn.frame_id("r_sole")}
@@ -228,36 +229,37 @@ class WboscKickController:
             else:
                 tasks = [*upper, task] if self.config.balance_first else [task, *upper]
         tasks.append(self.posture)
-        try:
-            with np.errstate(over="ignore", invalid="ignore"):  # a diverged estimate: caught as non-finite below
-                if self.core is not None:
-                    torque, qdd = compiled.solve(self.core, contacts, tasks)
-                else:
+        if self.core is not None:
+            torque, qdd = compiled.solve(self.core, contacts, tasks)
+        else:
+            try:
+                with np.errstate(over="ignore", invalid="ignore"):  # a diverged estimate: non-finite, caught below
                     sol = solve(self.dyn, contacts, tasks)
-                    torque, qdd = sol.torque, sol.qdd
-        except np.linalg.LinAlgError:
-            return None
-        return (torque, qdd) if np.isfinite(torque).all() and np.isfinite(qdd).all() else None
+            except np.linalg.LinAlgError:
+                return None
+            torque, qdd = sol.torque, sol.qdd
+        return (torque, qdd) if math.isfinite(float(torque.sum()) + float(qdd.sum())) else None  # no inf, no NaN
 
     def _look_at(self, q: np.ndarray, ball_xy: np.ndarray) -> None:
         """Posture targets of HeadYaw/HeadPitch that centre the ball in the bottom camera (the ball near the
         feet is at the edge of its 61° × 48° view with the head straight)."""
         camera = self._hot.frame_pose(self._gaze_camera)
-        to_ball = camera.rotation.T @ (np.array((*ball_xy, nao.BALL_RADIUS)) - camera.translation)  # camera frame
-        yaw_error = math.atan2(to_ball[1], to_ball[0])
-        pitch_error = math.atan2(-to_ball[2], math.hypot(to_ball[0], to_ball[1]))  # + = the ball is below
-        target = self.posture.target
-        target[self._head] = np.clip(q[self._head_q] + (yaw_error, pitch_error), *self._head_limits)
+        x, y, z = (np.array((ball_xy[0], ball_xy[1], nao.BALL_RADIUS)) - camera.translation) @ camera.rotation  # camera
+        errors = (math.atan2(y, x), math.atan2(-z, math.hypot(x, y)))  # yaw, pitch (+ = the ball is below)
+        target, (lower, upper) = self.posture.target, self._head_limits
+        for k, (joint, q_index) in enumerate(zip(self._head, self._head_q, strict=True)):
+            target[joint] = min(max(q[q_index] + errors[k], lower[k]), upper[k])
 
     def _action(self, targets: np.ndarray) -> np.ndarray:
-        action = targets_to_action(np.clip(targets, LOWER, UPPER)).astype(np.float32)
+        action = targets_to_action(targets).astype(np.float32)  # clipped to the joint limits there
         if self._stiffness_action is not None:
             action = np.concatenate((action, self._stiffness_action.astype(np.float32)))
         return action
 
     # ------------------------------------------------------------- helpers
     def _parse(self, obs: np.ndarray) -> dict[str, np.ndarray]:
-        return {k: np.asarray(obs[s], dtype=np.float64) for k, s in self._slices.items()}
+        values = np.asarray(obs, dtype=np.float64)
+        return {k: values[s] for k, s in self._slices.items()}
 
     def _state(self, o: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         if not self.config.oracle_state:

@@ -28,8 +28,7 @@ def action_to_targets(action: np.ndarray) -> np.ndarray:
 
 def targets_to_action(q_target: np.ndarray) -> np.ndarray:
     """The normalized action whose targets are ``q_target`` [rad] (clipped to the joint limits)."""
-    q = np.clip(q_target, LOWER, UPPER)
-    d = q - HOME
+    d = np.minimum(np.maximum(q_target, LOWER), UPPER) - HOME  # np.clip costs 4x more on 25 values
     return np.where(d >= 0.0, d / _SPAN_UP, d / _SPAN_DOWN)
 
 
