@@ -6,6 +6,10 @@ kick-foot + posture tasks, the prioritized solve and the τ → q_des interface.
 Pinocchio calls alone (all terms, Cholesky, M⁻¹, centroidal momentum rate) at the same states. The plan
 search (``reset``: standing candidates, then a support step) is timed over the standard scenario's first
 episodes: it runs again inside ``act`` when the ball estimate moves before lift-off.
+
+Both backends (``WboscConfig.backend``) run side by side in one run, the compiled core where it is built: the
+headline figures are the default backend's (``auto``), ``by_backend`` has each and ``speedup_vs_python`` their
+step-median ratio.
 """
 
 from __future__ import annotations
@@ -15,14 +19,24 @@ import time
 import numpy as np
 import pinocchio as pin
 
+from controllers import compiled
 from controllers.wbosc_kick import WboscConfig, WboscKickController
 from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.scenario import KickTask
 
 
 def run(episodes: int = 3, balance: str = "cmm", interface: str = "blackbox") -> dict:
+    backends = ("python", "compiled") if compiled.available() else ("python",)
+    by_backend = {b: _measure(b, episodes, balance, interface) for b in backends}
+    default = "compiled" if compiled.available() else "python"
+    speedup = by_backend["python"]["wbosc_step_us_median"] / by_backend[default]["wbosc_step_us_median"]
+    return {"benchmark": "wbosc", "balance": balance, "interface": interface, "episodes": episodes,
+            "backend": default, **by_backend[default], "speedup_vs_python": speedup, "by_backend": by_backend}
+
+
+def _measure(backend: str, episodes: int, balance: str, interface: str) -> dict:
     env = NaoKickEnv(noise="nominal", episode_duration_s=3.0)
-    ctrl = WboscKickController(env, WboscConfig(balance=balance, interface=interface))
+    ctrl = WboscKickController(env, WboscConfig(balance=balance, interface=interface, backend=backend))
     step_us, floor_us = [], []
     steps, loop_time = 0, 0.0
     dyn = ctrl.dyn
@@ -57,8 +71,7 @@ def run(episodes: int = 3, balance: str = "cmm", interface: str = "blackbox") ->
         ctrl.reset(obs, info)
         plan_ms.append((time.perf_counter() - t0) * 1e3)
     env.close()
-    return {"benchmark": "wbosc", "balance": balance, "interface": interface, "episodes": episodes,
-            "single_support_steps": len(step_us),
+    return {"single_support_steps": len(step_us),
             "wbosc_step_us_median": float(np.median(step_us)), "wbosc_step_us_p99": float(np.percentile(step_us, 99)),
             "dynamics_floor_us": float(np.median(floor_us)), "env_steps_per_s_with_wbosc": steps / loop_time,
             "plan_search_ms_median": float(np.median(plan_ms)), "plan_search_ms_max": float(np.max(plan_ms))}

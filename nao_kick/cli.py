@@ -65,7 +65,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
         out = run()
         for key, value in out.items():
-            print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
+            if key != "by_backend":
+                print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
+        for backend, row in out["by_backend"].items():
+            print(f"  {backend:9s} step median {row['wbosc_step_us_median']:6.0f} µs  p99 "
+                  f"{row['wbosc_step_us_p99']:6.0f} µs  env {row['env_steps_per_s_with_wbosc']:5.0f} steps/s")
     elif args.name == "push":
         from bench.push import run
 
