@@ -1,7 +1,7 @@
 """Build of the optional compiled WBOSC core (controllers/wbosc_core.cpp); everything else is in pyproject.toml.
 
 The core compiles against the Pinocchio headers of the ``pin`` wheel (its cmeel prefix), the Eigen headers
-of ``cmeel-eigen`` and pybind11, for the CPU it is built on (``-march=native``: build it where it runs). It is
+of ``cmeel-eigen`` and pybind11, with AVX2 + FMA where the building CPU has them (build it where it runs). It is
 optional: where it does not build, the install goes on and the controllers run the Python
 implementation (``WboscConfig.backend``).
 """
@@ -22,6 +22,17 @@ def cmeel_prefix() -> Path:
     return Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix"
 
 
+def vector_flags() -> list[str]:
+    """AVX2 + FMA where this x86 CPU has them. Not ``-march=native``: on AVX-512 CPUs Eigen's 8-wide packets make
+    the WBOSC's 25 × 25 products and factorizations slower (on this machine, warm: the solve 41 → 38 µs and the
+    dynamics update 25 → 23 µs with AVX2)."""
+    try:
+        flags = next(line for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("flags"))
+    except (OSError, StopIteration):
+        return []
+    return ["-mavx2", "-mfma"] if {"avx2", "fma"} <= set(flags.split()) else []
+
+
 prefix = cmeel_prefix()
 core = Pybind11Extension(
     "controllers._wbosc_core",
@@ -32,7 +43,7 @@ core = Pybind11Extension(
     define_macros=[("BOOST_MPL_LIMIT_LIST_SIZE", "30"), ("BOOST_MPL_LIMIT_VECTOR_SIZE", "30"),
                    ("BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", None), ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
                    ("NDEBUG", None)],
-    extra_compile_args=["-O3", "-march=native"],
+    extra_compile_args=["-O3", *vector_flags()],
     cxx_std=17,
 )
 core.optional = True
