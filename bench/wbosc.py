@@ -2,8 +2,11 @@
 same run, and env steps/s with the WBOSC in the loop.
 
 The WBOSC step is the controller's whole ``act``: state estimation, dynamics update, kick plan, balance +
-kick-foot + posture tasks, the prioritized solve and the τ → q_des interface. The dynamics floor is the
-Pinocchio calls alone (all terms, Cholesky, M⁻¹, centroidal momentum rate) at the same states. The plan
+kick-foot + posture tasks, the prioritized solve and the τ → q_des interface. ``solve_us_median`` replays,
+right after each step, its dynamics update and prioritized solve alone (``last_problem``: the same state and
+tasks), so the step's remainder is the per-cycle work around them (estimation, references, balance law, gaze,
+interface, action). The dynamics floor is the Pinocchio calls alone (all terms, Cholesky, M⁻¹, centroidal
+momentum rate) at the same states. The plan
 search (``reset``: standing candidates, then a support step) is timed over the standard scenario's first
 episodes: it runs again inside ``act`` when the ball estimate moves before lift-off.
 
@@ -19,7 +22,7 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from controllers import compiled
+from controllers import compiled, wbosc
 from controllers.wbosc_kick import WboscConfig, WboscKickController
 from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.scenario import KickTask
@@ -37,7 +40,7 @@ def run(episodes: int = 3, balance: str = "cmm", interface: str = "blackbox") ->
 def _measure(backend: str, episodes: int, balance: str, interface: str) -> dict:
     env = NaoKickEnv(noise="nominal", episode_duration_s=3.0)
     ctrl = WboscKickController(env, WboscConfig(balance=balance, interface=interface, backend=backend))
-    step_us, floor_us = [], []
+    step_us, solve_us, floor_us = [], [], []
     steps, loop_time = 0, 0.0
     dyn = ctrl.dyn
     zero = np.zeros(dyn.nv)
@@ -54,7 +57,15 @@ def _measure(backend: str, episodes: int, balance: str, interface: str) -> dict:
             loop_time += t2 - t0
             if ctrl.plan.single_support(env.sim.time - env.dt):
                 step_us.append((t1 - t0) * 1e6)
-                q, v = dyn.q.copy(), dyn.v.copy()
+                q, v, contacts, tasks = ctrl.last_problem
+                s0 = time.perf_counter()
+                if ctrl.core is not None:
+                    ctrl.core.update(q, v)
+                    compiled.solve(ctrl.core, contacts, tasks)
+                else:
+                    dyn.update(q, v)
+                    wbosc.solve(dyn, contacts, tasks)
+                solve_us.append((time.perf_counter() - s0) * 1e6)
                 f0 = time.perf_counter()
                 pin.computeAllTerms(dyn.model, dyn.data, q, v)
                 pin.cholesky.decompose(dyn.model, dyn.data)
@@ -73,5 +84,6 @@ def _measure(backend: str, episodes: int, balance: str, interface: str) -> dict:
     env.close()
     return {"single_support_steps": len(step_us),
             "wbosc_step_us_median": float(np.median(step_us)), "wbosc_step_us_p99": float(np.percentile(step_us, 99)),
+            "solve_us_median": float(np.median(solve_us)),
             "dynamics_floor_us": float(np.median(floor_us)), "env_steps_per_s_with_wbosc": steps / loop_time,
             "plan_search_ms_median": float(np.median(plan_ms)), "plan_search_ms_max": float(np.max(plan_ms))}

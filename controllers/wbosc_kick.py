@@ -25,7 +25,7 @@ from controllers.kick_calibration import KickCalibration, default_calibration_pa
 from controllers.kick_planner import REPLAN_DISTANCE, KickPlan, KickTiming, choose_foot
 from controllers.registry import register_controller
 from controllers.support_step import StepTiming, SupportStep
-from controllers.tasks import FrameTask, OrientationTask, PostureTask
+from controllers.tasks import FrameTask, OrientationTask, PostureTask, Task
 from controllers.wbosc import solve
 from nao_kick_env.action import LOWER, UPPER, targets_to_action
 from nao_kick_env.kick_env import NaoKickEnv
@@ -148,6 +148,8 @@ class WboscKickController:
         self.step, self.plan = self._make_plan(o)
         self._ball_seen = bool(o["ball_visible"][0] > 0)  # else the first plan is a guess: re-plan at first sight
         self.last_qdd: np.ndarray | None = None  # the previous cycle's constrained accelerations
+        # the last solve's (q, v, support frame ids, tasks in priority order), for inspection and benchmarks
+        self.last_problem: tuple[np.ndarray, np.ndarray, list[int], list[Task]] | None = None
         self.failures = 0  # control cycles whose solve broke down
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -229,6 +231,7 @@ class WboscKickController:
             else:
                 tasks = [*upper, task] if self.config.balance_first else [task, *upper]
         tasks.append(self.posture)
+        self.last_problem = (q, v, contacts, tasks)
         if self.core is not None:
             torque, qdd = compiled.solve(self.core, contacts, tasks)
         else:
