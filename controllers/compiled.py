@@ -1,5 +1,5 @@
 """The compiled WBOSC core (``wbosc_core.cpp``): the same estimator, dynamics, task terms and prioritized solve
-as the Python modules, about ten times faster per control cycle.
+as the Python modules; its dynamics update + solve run ≈ 4.5× faster than theirs (warm, this machine).
 
 The core is an optional extension (built by ``pip install``; see ``setup.py``). ``make_core`` hands it the
 Pinocchio model that ``NaoDynamics`` built from the parameter table — joints, bodies and frames, so frame ids
