@@ -5,10 +5,11 @@ The WBOSC step is the controller's whole ``act``: state estimation, dynamics upd
 kick-foot + posture tasks, the prioritized solve and the τ → q_des interface. ``solve_us_median`` replays,
 right after each step, its dynamics update and prioritized solve alone (``last_problem``: the same state and
 tasks), so the step's remainder is the per-cycle work around them (estimation, references, balance law, gaze,
-interface, action). The dynamics floor is the Pinocchio calls alone (all terms, Cholesky, M⁻¹, centroidal
-momentum rate) at the same states. The plan
-search (``reset``: standing candidates, then a support step) is timed over the standard scenario's first
-episodes: it runs again inside ``act`` when the ball estimate moves before lift-off.
+interface, action); ``solve_us_warm`` times the same back to back at one mid-swing state, caches warm (what
+a tight-loop solver benchmark such as TSID's measures). The dynamics floor is the Pinocchio calls alone (all
+terms, Cholesky, M⁻¹, centroidal momentum rate) at the same states. The plan search (``reset``: standing
+candidates, then a support step) is timed over the standard scenario's first episodes: it runs again inside
+``act`` when the ball estimate moves before lift-off.
 
 Both backends (``WboscConfig.backend``) run side by side in one run, the compiled core where it is built: the
 headline figures are the default backend's (``auto``), ``by_backend`` has each and ``speedup_vs_python`` their
@@ -17,7 +18,9 @@ step-median ratio.
 
 from __future__ import annotations
 
+import functools
 import time
+import timeit
 
 import numpy as np
 import pinocchio as pin
@@ -26,6 +29,8 @@ from controllers import compiled, wbosc
 from controllers.wbosc_kick import WboscConfig, WboscKickController
 from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.scenario import KickTask
+
+WARM_AT_STEP = 60  # the single-support step (mid-swing) whose update + solve is also timed warm, back to back
 
 
 def run(episodes: int = 3, balance: str = "cmm", interface: str = "blackbox") -> dict:
@@ -37,10 +42,22 @@ def run(episodes: int = 3, balance: str = "cmm", interface: str = "blackbox") ->
             "backend": default, **by_backend[default], "speedup_vs_python": speedup, "by_backend": by_backend}
 
 
+def _update_and_solve(ctrl: WboscKickController, q: np.ndarray, v: np.ndarray, contacts: list[int],
+                      tasks: list) -> None:
+    """The controller's dynamics update and prioritized solve at (q, v), on its backend (no state changes)."""
+    if ctrl.core is not None:
+        ctrl.core.update(q, v)
+        compiled.solve(ctrl.core, contacts, tasks)
+    else:
+        ctrl.dyn.update(q, v)
+        wbosc.solve(ctrl.dyn, contacts, tasks)
+
+
 def _measure(backend: str, episodes: int, balance: str, interface: str) -> dict:
     env = NaoKickEnv(noise="nominal", episode_duration_s=3.0)
     ctrl = WboscKickController(env, WboscConfig(balance=balance, interface=interface, backend=backend))
     step_us, solve_us, floor_us = [], [], []
+    warm_us: float | None = None  # None if an episode set has fewer single-support steps
     steps, loop_time = 0, 0.0
     dyn = ctrl.dyn
     zero = np.zeros(dyn.nv)
@@ -59,13 +76,11 @@ def _measure(backend: str, episodes: int, balance: str, interface: str) -> dict:
                 step_us.append((t1 - t0) * 1e6)
                 q, v, contacts, tasks = ctrl.last_problem
                 s0 = time.perf_counter()
-                if ctrl.core is not None:
-                    ctrl.core.update(q, v)
-                    compiled.solve(ctrl.core, contacts, tasks)
-                else:
-                    dyn.update(q, v)
-                    wbosc.solve(dyn, contacts, tasks)
+                _update_and_solve(ctrl, q, v, contacts, tasks)
                 solve_us.append((time.perf_counter() - s0) * 1e6)
+                if len(step_us) == WARM_AT_STEP:
+                    replay = functools.partial(_update_and_solve, ctrl, q, v, contacts, tasks)
+                    warm_us = min(timeit.repeat(replay, number=50, repeat=5)) / 50 * 1e6
                 f0 = time.perf_counter()
                 pin.computeAllTerms(dyn.model, dyn.data, q, v)
                 pin.cholesky.decompose(dyn.model, dyn.data)
@@ -84,6 +99,6 @@ def _measure(backend: str, episodes: int, balance: str, interface: str) -> dict:
     env.close()
     return {"single_support_steps": len(step_us),
             "wbosc_step_us_median": float(np.median(step_us)), "wbosc_step_us_p99": float(np.percentile(step_us, 99)),
-            "solve_us_median": float(np.median(solve_us)),
+            "solve_us_median": float(np.median(solve_us)), "solve_us_warm": warm_us,
             "dynamics_floor_us": float(np.median(floor_us)), "env_steps_per_s_with_wbosc": steps / loop_time,
             "plan_search_ms_median": float(np.median(plan_ms)), "plan_search_ms_max": float(np.max(plan_ms))}
