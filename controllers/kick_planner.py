@@ -17,7 +17,7 @@ foot either.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -66,10 +66,11 @@ class HermiteSegment:
     p1: np.ndarray
     v0: np.ndarray
     v1: np.ndarray
+    # (p0, h·v0, p1, h·v1) as rows (4, 3), h = t1 − t0: a position, velocity and acceleration cost one product
+    coefficients: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         h = self.t1 - self.t0
-        # (4, 3) weights of the Hermite basis: a position, velocity and acceleration cost one product
         object.__setattr__(self, "coefficients", np.array((self.p0, h * self.v0, self.p1, h * self.v1)))
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
