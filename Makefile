@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 
 .PHONY: demo test test-slow lint bench model
 
-$(STAMP): pyproject.toml setup.py controllers/wbosc_core.cpp
+$(STAMP): pyproject.toml setup.py controllers/wbosc_core.cpp controllers/wbosc_core.hpp controllers/kick_cycle.hpp
 	@ldconfig -p | grep -q 'libEGL_mesa.so.0' || { command -v apt-get >/dev/null && \
 		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri) \
 		|| echo "warning: no EGL (Mesa) found; rendering tests will fail"; }

@@ -37,6 +37,7 @@ prefix = cmeel_prefix()
 core = Pybind11Extension(
     "controllers._wbosc_core",
     ["controllers/wbosc_core.cpp"],
+    depends=["controllers/wbosc_core.hpp", "controllers/kick_cycle.hpp"],
     include_dirs=[str(prefix / "include"), str(prefix / "include" / "eigen3")],
     # Pinocchio header-only (its templates instantiated here, nothing linked from libpinocchio_default): the
     # core may then use this CPU's vector instructions without breaking Eigen's alignment ABI with the library

@@ -3,10 +3,11 @@ same run, and env steps/s with the WBOSC in the loop.
 
 The WBOSC step is the controller's whole ``act``: state estimation, dynamics update, kick plan, balance +
 kick-foot + posture tasks, the prioritized solve and the τ → q_des interface. ``solve_us_median`` replays,
-right after each step, its dynamics update and prioritized solve alone (``last_problem``: the same state and
-tasks), so the step's remainder is the per-cycle work around them (estimation, references, balance law, gaze,
-interface, action); ``solve_us_warm`` times the same back to back at one mid-swing state, caches warm (what
-a tight-loop solver benchmark such as TSID's measures). The dynamics floor is the Pinocchio calls alone (all
+right after each step, its dynamics update and prioritized solve alone (the same state and tasks: the compiled
+cycle's ``replay``, the Python backend's ``last_problem``), so the step's remainder is the per-cycle work
+around them (estimation, references, balance law, gaze, interface, action); ``solve_us_warm`` times the
+same back to back at one mid-swing state, caches warm (what a tight-loop solver benchmark such as TSID's
+measures). The dynamics floor is the Pinocchio calls alone (all
 terms, Cholesky, M⁻¹, centroidal momentum rate) at the same states. The plan search (``reset``: standing
 candidates, then a support step) is timed over the standard scenario's first episodes: it runs again inside
 ``act`` when the ball estimate moves before lift-off.
@@ -42,15 +43,19 @@ def run(episodes: int = 3, balance: str = "cmm", interface: str = "blackbox") ->
             "backend": default, **by_backend[default], "speedup_vs_python": speedup, "by_backend": by_backend}
 
 
-def _update_and_solve(ctrl: WboscKickController, q: np.ndarray, v: np.ndarray, contacts: list[int],
-                      tasks: list) -> None:
-    """The controller's dynamics update and prioritized solve at (q, v), on its backend (no state changes)."""
-    if ctrl.core is not None:
-        ctrl.core.update(q, v)
-        compiled.solve(ctrl.core, contacts, tasks)
+def _update_and_solve(ctrl: WboscKickController) -> None:
+    """The controller's last dynamics update and prioritized solve again, on its backend (no state changes)."""
+    if ctrl.cycle is not None:
+        ctrl.cycle.replay()
     else:
+        q, v, contacts, tasks = ctrl.last_problem
         ctrl.dyn.update(q, v)
         wbosc.solve(ctrl.dyn, contacts, tasks)
+
+
+def _last_state(ctrl: WboscKickController) -> tuple[np.ndarray, np.ndarray]:
+    """The (q, v) of the controller's last solve."""
+    return ctrl.cycle.last_state if ctrl.cycle is not None else ctrl.last_problem[:2]
 
 
 def _measure(backend: str, episodes: int, balance: str, interface: str) -> dict:
@@ -74,12 +79,12 @@ def _measure(backend: str, episodes: int, balance: str, interface: str) -> dict:
             loop_time += t2 - t0
             if ctrl.plan.single_support(env.sim.time - env.dt):
                 step_us.append((t1 - t0) * 1e6)
-                q, v, contacts, tasks = ctrl.last_problem
                 s0 = time.perf_counter()
-                _update_and_solve(ctrl, q, v, contacts, tasks)
+                _update_and_solve(ctrl)
                 solve_us.append((time.perf_counter() - s0) * 1e6)
+                q, v = _last_state(ctrl)
                 if len(step_us) == WARM_AT_STEP:
-                    replay = functools.partial(_update_and_solve, ctrl, q, v, contacts, tasks)
+                    replay = functools.partial(_update_and_solve, ctrl)
                     warm_us = min(timeit.repeat(replay, number=50, repeat=5)) / 50 * 1e6
                 f0 = time.perf_counter()
                 pin.computeAllTerms(dyn.model, dyn.data, q, v)

@@ -44,11 +44,11 @@ class _MomentumBalance:
             raise ValueError("angular_axes and swing_free_axes must be among 0, 1, 2, "
                              f"got {angular_axes}, {swing_free_axes}")
         self.k_angular = k_angular
-        # rows of the centroidal momentum, standing (False) and while the leg swings (True)
-        self._angular_rows = {False: [3 + a for a in sorted(set(angular_axes))],
+        # the damped angular rows of the centroidal momentum, standing (False) and while the leg swings (True)
+        self.angular_rows = {False: [3 + a for a in sorted(set(angular_axes))],
                               True: [3 + a for a in sorted(set(angular_axes) - set(swing_free_axes))]}
         self._tasks = {swinging: MomentumTask("balance", rows=(0, 1, 2, *rows))
-                       for swinging, rows in self._angular_rows.items()}
+                       for swinging, rows in self.angular_rows.items()}
 
     def _linear_rate(self, dyn: NaoDynamics, reference_xy: np.ndarray, com_height: float,
                      polygon: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
@@ -59,7 +59,7 @@ class _MomentumBalance:
                polygon: tuple[np.ndarray, np.ndarray], swinging: bool = False) -> Task:
         task = self._tasks[swinging]
         task.acceleration_ref = np.concatenate((self._linear_rate(dyn, reference_xy, com_height, polygon),
-                                                -self.k_angular * dyn.hg[self._angular_rows[swinging]]))
+                                                -self.k_angular * dyn.hg[self.angular_rows[swinging]]))
         return task
 
 

@@ -1,9 +1,12 @@
-"""The compiled WBOSC core (``wbosc_core.cpp``): the same estimator, dynamics, task terms and prioritized solve
-as the Python modules; its dynamics update + solve run ≈ 4.5× faster than theirs (warm, this machine).
+"""The compiled WBOSC (``wbosc_core.hpp``, ``kick_cycle.hpp``): the same estimator, dynamics, task terms and
+prioritized solve as the Python modules (``NaoCore``), and the WBOSC kick's whole control cycle on it
+(``KickCycle``: references, gaze, balance law, tasks, solve, interface, action); the Python code stays the
+reference.
 
 The core is an optional extension (built by ``pip install``; see ``setup.py``). ``make_core`` hands it the
 Pinocchio model that ``NaoDynamics`` built from the parameter table — joints, bodies and frames, so frame ids
-agree — and ``task_spec`` turns a ``Task`` into the tuple the core's ``solve`` evaluates.
+agree; ``task_spec`` turns a ``Task`` into the tuple the core's ``solve`` evaluates; ``make_kick_cycle``,
+``kick_spec`` and ``step_spec`` hand a kick controller's constants and plans to a ``KickCycle``.
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ import numpy as np
 
 from controllers.dynamics import NaoDynamics
 from controllers.estimation import VELOCITY_FILTER
+from controllers.kick_planner import HermiteSegment, KickPlan
+from controllers.support_step import SupportStep
 from controllers.tasks import ComTask, FrameTask, MomentumTask, OrientationTask, PostureTask, Task
 
 try:
@@ -101,3 +106,32 @@ def task_spec(task: Task) -> tuple:
     if isinstance(task, PostureTask):
         return POSTURE, 0, (), task.kp, task.kd, task.target, _NO_ROTATION, v_ref, a_ref
     raise TypeError(f"the compiled core has no task of type {type(task).__name__}")
+
+
+def make_kick_cycle(core: _wbosc_core.NaoCore, **settings) -> _wbosc_core.KickCycle:
+    """A kick cycle on ``core`` whose ``CycleConfig`` has ``settings`` (field names as in kick_cycle.hpp)."""
+    config = _wbosc_core.CycleConfig()
+    for name, value in settings.items():
+        if not hasattr(config, name):
+            raise AttributeError(f"CycleConfig has no setting {name!r}")
+        setattr(config, name, value)
+    return _wbosc_core.KickCycle(core, config)
+
+
+def _segments(segments: list[HermiteSegment] | tuple[HermiteSegment, ...]) -> list[tuple]:
+    return [(seg.t0, seg.t1, seg.coefficients) for seg in segments]
+
+
+def kick_spec(plan: KickPlan) -> tuple:
+    """What a ``KickCycle`` needs of a kick plan (its ``set_plan``; layout in kick_cycle.hpp)."""
+    return (0 if plan.foot == "left" else 1, plan.t_start, plan.t_lift, plan.t_retracted, plan.t_wrapped,
+            plan.t_recovered, plan.t_placed, plan.timing.shift, plan.timing.unshift, plan.direction, plan.sole_start,
+            plan.ball_xy, _segments(plan.segments))
+
+
+def step_spec(step: SupportStep | None) -> tuple | None:
+    """What a ``KickCycle`` needs of a support step (None: no step)."""
+    if step is None:
+        return None
+    return (0 if step.foot == "left" else 1, step.t_lift, step.t_done, step.timing.shift, step.start, step.end,
+            _segments(step.segments))

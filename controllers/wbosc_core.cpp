@@ -1,383 +1,13 @@
-// The WBOSC's per-cycle hot path, compiled: the state estimator, the dynamics update, the task terms and the
-// prioritized solve of controllers/estimation.py, dynamics.py, tasks.py and wbosc.py, which stay the readable
-// reference (tests/test_wbosc_core.py holds this to them at 1e-9).
-//
-// The Pinocchio model is not parsed here: Python hands over the joints, bodies and frames of the model it built
-// from the project's parameter table (controllers/compiled.py), so frame ids are the same on both sides.
-// Conventions as in Python: q (33) = free-flyer (position [m], quaternion x y z w) + 26 joints; v (32); frame
-// Jacobians and drifts in LOCAL_WORLD_ALIGNED (linear, angular); torques in LoLA order (25).
+// The Python module of the compiled WBOSC: NaoCore (wbosc_core.hpp: estimator, dynamics, tasks, prioritized solve)
+// and KickCycle (kick_cycle.hpp: one control cycle of the WBOSC kick on a NaoCore).
 
-#include <pybind11/eigen.h>
-#include <pybind11/pybind11.h>
-#include <pybind11/stl.h>
+#include "kick_cycle.hpp"
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
+using namespace nao_kick;  // NOLINT: the module binds this namespace's classes
 
-#include <cmath>
-#include <stdexcept>
-#include <string>
-#include <tuple>
-#include <vector>
-
-#include "pinocchio/algorithm/centroidal.hpp"
-#include "pinocchio/algorithm/cholesky.hpp"
-#include "pinocchio/algorithm/compute-all-terms.hpp"
-#include "pinocchio/algorithm/frames.hpp"
-#include "pinocchio/algorithm/jacobian.hpp"
-#include "pinocchio/algorithm/joint-configuration.hpp"
-#include "pinocchio/algorithm/kinematics.hpp"
-#include "pinocchio/math.hpp"
-#include "pinocchio/multibody.hpp"
-#include "pinocchio/spatial.hpp"
-
-namespace py = pybind11;
-namespace pin = pinocchio;
-using Eigen::MatrixXd;
-using Eigen::VectorXd;
-using Mat3 = Eigen::Matrix3d;
-using Vec3 = Eigen::Vector3d;
-using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
-namespace {
-
-constexpr double kRegularization = 1e-10;  // as wbosc.REGULARIZATION
-constexpr double kPinvCutoff = 1e-9;       // as wbosc.PINV_CUTOFF
-constexpr auto kWorld = pin::LOCAL_WORLD_ALIGNED;
-
-enum TaskKind { kFrame = 0, kCom = 1, kMomentum = 2, kPosture = 3 };
-
-// One level of the hierarchy, as tasks.Task.core_spec() describes it: the task's rows of its quantity
-// (frame: 0-2 position, 3-5 orientation; CoM: x y z; momentum: linear, angular), its gains and references.
-using TaskSpec = std::tuple<int, int, std::vector<int>, double, double, VectorXd, Mat3, VectorXd, VectorXd>;
-
-Mat3 yaw_rotation(double yaw) { return pin::rpy::rpyToMatrix(0.0, 0.0, yaw); }
-
-double yaw_of(const Mat3& r) { return std::atan2(r(1, 0), r(0, 0)); }
-
-// The inverse of a symmetric positive definite matrix (Cholesky; LU where rounding makes it indefinite). An
-// exactly singular matrix gives a non-finite result, which the caller reports as a breakdown (numpy raises).
-MatrixXd spd_inverse(const MatrixXd& m) {
-  const Eigen::LLT<MatrixXd> llt(m);
-  if (llt.info() == Eigen::Success) return llt.solve(MatrixXd::Identity(m.rows(), m.cols()));
-  return m.partialPivLu().inverse();
-}
-
-bool invertible(const MatrixXd& m) {
-  Eigen::PartialPivLU<MatrixXd> lu(m);
-  return (lu.matrixLU().diagonal().array() != 0.0).all();
-}
-
-// The minimum-norm least-squares solution of m·x = b for a symmetric positive semi-definite m, the ranks
-// cut at kPinvCutoff relative to the largest pivot: wbosc._psd_pinv(m) @ b without an eigen-decomposition
-// (the WBOSC's spectra have a gap of eight orders of magnitude around the cut-off, so both ranks agree).
-VectorXd psd_lstsq(const MatrixXd& m, const VectorXd& b) {
-  Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod;
-  cod.setThreshold(kPinvCutoff);
-  cod.compute(0.5 * (m + m.transpose()));
-  return cod.solve(b);
-}
-
-struct Pose {
-  Mat3 rotation;
-  Vec3 translation;
-};
-
-class NaoCore {
- public:
-  NaoCore(const py::list& joints, const py::list& frames, std::vector<int> lola_q, std::vector<int> lola_v,
-          std::vector<std::tuple<int, int, int, int>> coupled, std::vector<int> soles, double control_dt,
-          double velocity_filter)
-      : lola_q_(std::move(lola_q)), lola_v_(std::move(lola_v)), coupled_(std::move(coupled)),
-        soles_(std::move(soles)), dt_(control_dt), filter_(velocity_filter) {
-    for (const auto& item : joints) {
-      auto [kind, axis, parent, rot, pos, mass, lever, inertia, name] =
-          item.cast<std::tuple<std::string, Vec3, int, Mat3, Vec3, double, Vec3, Mat3, std::string>>();
-      const pin::SE3 placement(rot, pos);
-      pin::JointIndex id;
-      if (kind == "JointModelFreeFlyer") id = model_.addJoint(parent, pin::JointModelFreeFlyer(), placement, name);
-      else if (kind == "JointModelRX") id = model_.addJoint(parent, pin::JointModelRX(), placement, name);
-      else if (kind == "JointModelRY") id = model_.addJoint(parent, pin::JointModelRY(), placement, name);
-      else if (kind == "JointModelRZ") id = model_.addJoint(parent, pin::JointModelRZ(), placement, name);
-      else if (kind == "JointModelRevoluteUnaligned")
-        id = model_.addJoint(parent, pin::JointModelRevoluteUnaligned(axis), placement, name);
-      else throw std::invalid_argument("NaoCore: unsupported joint type " + kind);
-      model_.appendBodyToJoint(id, pin::Inertia(mass, lever, inertia));
-    }
-    for (const auto& item : frames) {
-      auto [name, parent_joint, parent_frame, rot, pos, type] =
-          item.cast<std::tuple<std::string, int, int, Mat3, Vec3, int>>();
-      model_.addFrame(pin::Frame(name, parent_joint, parent_frame, pin::SE3(rot, pos),
-                                 static_cast<pin::FrameType>(type)), false);  // inertia is on the joints
-    }
-    if (lola_q_.size() != lola_v_.size() || soles_.size() != 2)
-      throw std::invalid_argument("NaoCore: lola_q/lola_v sizes differ or soles is not (left, right)");
-    data_ = pin::Data(model_);
-    kin_ = pin::Data(model_);
-    nv_ = model_.nv;
-    n_act_ = static_cast<int>(lola_v_.size());
-    mass_ = 0.0;
-    for (const auto& inertia : model_.inertias) mass_ += inertia.mass();
-    q_ = pin::neutral(model_);
-    v_ = VectorXd::Zero(nv_);
-    est_q_ = q_;
-    est_v_ = v_;
-    feet_.assign(2, pin::SE3::Identity());
-    minv_.resize(nv_, nv_);
-    frame_j_.resize(6, nv_);
-  }
-
-  // ------------------------------------------------------------------ estimator (estimation.StateEstimator)
-  void estimator_reset(const VectorXd& encoders, const Eigen::Vector2d& angles) {
-    VectorXd q = configuration(Vec3::Zero(), pin::rpy::rpyToMatrix(angles(0), angles(1), 0.0), encoders);
-    pin::framesForwardKinematics(model_, kin_, q);
-    const double lowest = std::min(kin_.oMf[soles_[0]].translation()(2), kin_.oMf[soles_[1]].translation()(2));
-    for (int k = 0; k < 2; ++k) {
-      const pin::SE3& placement = kin_.oMf[soles_[k]];
-      Vec3 pos = placement.translation();
-      pos(2) -= lowest;
-      feet_[k] = pin::SE3(yaw_rotation(yaw_of(placement.rotation())), pos);
-    }
-    q(2) = -lowest;
-    est_q_ = q;
-    est_v_ = VectorXd::Zero(nv_);
-    last_encoders_ = encoders;
-  }
-
-  void estimator_set_support(int foot) {
-    if (foot == support_) return;
-    pin::framesForwardKinematics(model_, kin_, est_q_);
-    const pin::SE3& placement = kin_.oMf[soles_[foot]];
-    Vec3 pos = placement.translation();
-    pos(2) = 0.0;
-    feet_[foot] = pin::SE3(yaw_rotation(yaw_of(placement.rotation())), pos);
-    support_ = foot;
-  }
-
-  std::pair<VectorXd, VectorXd> estimate(const VectorXd& encoders, const Vec3& gyro, const Eigen::Vector2d& angles) {
-    const Mat3 rot_rp = pin::rpy::rpyToMatrix(angles(0), angles(1), 0.0);
-    VectorXd q = configuration(Vec3::Zero(), rot_rp, encoders);
-    pin::framesForwardKinematics(model_, kin_, q);
-    const pin::FrameIndex sole = soles_[support_];
-    const pin::SE3& ground = feet_[support_];
-    const double yaw_err = yaw_of(kin_.oMf[sole].rotation()) - yaw_of(ground.rotation());
-    const Mat3 rot = yaw_rotation(-yaw_err) * rot_rp;
-    q.segment<4>(3) = Eigen::Quaterniond(rot).coeffs();
-    pin::framesForwardKinematics(model_, kin_, q);
-    q.head<3>() = ground.translation() - kin_.oMf[sole].translation();
-    VectorXd v = VectorXd::Zero(nv_);
-    for (int i = 0; i < n_act_; ++i) {
-      const double raw = (encoders(i) - last_encoders_(i)) / dt_;
-      v(lola_v_[i]) = filter_ * raw + (1.0 - filter_) * est_v_(lola_v_[i]);
-    }
-    last_encoders_ = encoders;
-    for (const auto& [q_child, v_child, q_parent, v_parent] : coupled_) v(v_child) = v(v_parent);
-    v.segment<3>(3) = gyro;
-    // the linear base velocity keeping the support foot still
-    pin::computeJointJacobians(model_, kin_, q);
-    frame_j_.setZero();
-    pin::getFrameJacobian(model_, kin_, sole, kWorld, frame_j_);
-    const Eigen::Matrix<double, 3, Eigen::Dynamic> jl = frame_j_.topRows<3>();
-    v.head<3>() = jl.leftCols<3>().partialPivLu().solve(-(jl.rightCols(nv_ - 3) * v.tail(nv_ - 3)));
-    est_q_ = q;
-    est_v_ = v;
-    return {q, v};
-  }
-
-  // ------------------------------------------------------------------ dynamics (dynamics.NaoDynamics.update)
-  void update(const VectorXd& q, const VectorXd& v) {
-    if (q.size() != model_.nq || v.size() != nv_) throw std::invalid_argument("NaoCore.update: wrong q/v size");
-    q_ = q;
-    v_ = v;
-    pin::computeAllTerms(model_, data_, q_, v_);
-    pin::cholesky::decompose(model_, data_);
-    pin::cholesky::computeMinv(model_, data_, minv_);
-    nle_ = data_.nle;
-    com_ = data_.com[0];
-    com_velocity_ = data_.vcom[0];
-    jcom_ = data_.Jcom;
-    ag_ = data_.Ag;
-    pin::computeCentroidalMomentumTimeVariation(model_, data_, q_, v_, VectorXd::Zero(nv_));
-    pin::updateFramePlacements(model_, data_);
-    hg_ = data_.hg.toVector();
-    hg_drift_ = data_.dhg.toVector();
-  }
-
-  Pose frame_pose(int frame) const { return {data_.oMf.at(frame).rotation(), data_.oMf.at(frame).translation()}; }
-
-  MatrixXd frame_jacobian(int frame) {
-    MatrixXd j = MatrixXd::Zero(6, nv_);
-    pin::getFrameJacobian(model_, data_, frame, kWorld, j);
-    return j;
-  }
-
-  Eigen::Matrix<double, 6, 1> frame_drift(int frame) const {
-    return pin::getFrameClassicalAcceleration(model_, data_, frame, kWorld).toVector();
-  }
-
-  // ------------------------------------------------------------------ solve (wbosc.solve)
-  std::pair<VectorXd, VectorXd> solve(const std::vector<int>& contacts, const std::vector<TaskSpec>& tasks) {
-    const int n_rows = 6 * static_cast<int>(contacts.size()) + static_cast<int>(coupled_.size());
-    MatrixXd js = MatrixXd::Zero(n_rows, nv_);
-    VectorXd js_drift = VectorXd::Zero(n_rows);
-    for (size_t c = 0; c < contacts.size(); ++c) {
-      js.middleRows<6>(6 * c) = frame_jacobian(contacts[c]);
-      js_drift.segment<6>(6 * c) = frame_drift(contacts[c]);
-    }
-    for (size_t k = 0; k < coupled_.size(); ++k) {
-      js(6 * contacts.size() + k, std::get<1>(coupled_[k])) = 1.0;
-      js(6 * contacts.size() + k, std::get<3>(coupled_[k])) = -1.0;
-    }
-    const MatrixXd ajt = minv_ * js.transpose();
-    MatrixXd support_inertia = js * ajt;
-    if (!invertible(support_inertia))  // a singular support: damped, approximately consistent
-      support_inertia += (1e-9 * support_inertia.trace()) * MatrixXd::Identity(n_rows, n_rows);
-    lam_s_ = spd_inverse(support_inertia);
-    const MatrixXd abar = ajt * lam_s_;
-    MatrixXd ainv_nst = minv_;
-    ainv_nst.noalias() -= abar * ajt.transpose();
-    p_.resize(nv_, n_act_);
-    for (int i = 0; i < n_act_; ++i) p_.col(i) = ainv_nst.col(lola_v_[i]);
-    qdd0_.noalias() = -(ainv_nst * nle_);
-    qdd0_.noalias() -= abar * js_drift;
-    MatrixXd phi(n_act_, n_act_);
-    for (int i = 0; i < n_act_; ++i) phi.row(i) = p_.row(lola_v_[i]);
-    const MatrixXd w = spd_inverse(phi + (kRegularization * phi.trace() / n_act_) * MatrixXd::Identity(n_act_, n_act_));
-
-    MatrixXd projector = MatrixXd::Identity(n_act_, n_act_);
-    VectorXd torque = VectorXd::Zero(n_act_);
-    task_torques_.clear();
-    MatrixXd t, t_tilde, wtt, inertia;
-    VectorXd residual, gamma;
-    for (size_t k = 0; k < tasks.size(); ++k) {
-      const auto& [kind, frame, rows, kp, kd, target, rotation, v_ref, a_ref] = tasks[k];
-      VectorXd drift, error, task_velocity, task_qdd0;
-      if (kind == kPosture) {  // J = U: T = U P = Φ*, J v and J q̈₀ the actuated entries
-        if (target.size() != n_act_) throw std::invalid_argument("NaoCore.solve: posture target needs 25 angles");
-        t = phi;
-        error.resize(n_act_);
-        task_velocity.resize(n_act_);
-        task_qdd0.resize(n_act_);
-        for (int i = 0; i < n_act_; ++i) {
-          error(i) = target(i) - q_(lola_q_[i]);
-          task_velocity(i) = v_(lola_v_[i]);
-          task_qdd0(i) = qdd0_(lola_v_[i]);
-        }
-        drift = VectorXd::Zero(n_act_);
-      } else {
-        MatrixXd jac;
-        task_terms(kind, frame, rows, target, rotation, jac, drift, error);
-        t.noalias() = jac * p_;
-        task_velocity.noalias() = jac * v_;
-        task_qdd0.noalias() = jac * qdd0_;
-      }
-      const Eigen::Index dim = t.rows();
-      if (v_ref.size() != dim || a_ref.size() != dim)
-        throw std::invalid_argument("NaoCore.solve: task " + std::to_string(k) + " references have the wrong size");
-      residual = a_ref + kp * error + kd * (v_ref - task_velocity) - (task_qdd0 + drift);
-      residual.noalias() -= t * torque;
-      t_tilde.noalias() = t * projector;
-      wtt.noalias() = w * t_tilde.transpose();
-      inertia.noalias() = t_tilde * wtt;
-      if (k + 1 == tasks.size()) {  // typically the posture: rank-deficient once projected
-        gamma.noalias() = projector * (wtt * psd_lstsq(inertia, residual));
-      } else {
-        const MatrixXd lam =
-            spd_inverse(inertia + (kRegularization * inertia.trace() / dim + 1e-14) * MatrixXd::Identity(dim, dim));
-        const MatrixXd gain = wtt * lam;
-        gamma.noalias() = projector * (gain * residual);
-        const MatrixXd projected_gain = projector * gain;
-        projector.noalias() -= projected_gain * t_tilde;
-      }
-      torque += gamma;
-      task_torques_.push_back(gamma);
-    }
-    qdd_ = p_ * torque + qdd0_;
-    VectorXd generalized = nle_;
-    for (int i = 0; i < n_act_; ++i) generalized(lola_v_[i]) -= torque(i);
-    contact_force_ = lam_s_ * (ajt.transpose() * generalized - js_drift);
-    return {torque, qdd_};
-  }
-
-  // accessors (copies: the values stay valid after the next update), named as on NaoDynamics / WboscSolution
-  double mass() const { return mass_; }
-  VectorXd q() const { return q_; }
-  VectorXd v() const { return v_; }
-  Vec3 com() const { return com_; }
-  Vec3 com_velocity() const { return com_velocity_; }
-  VectorXd hg() const { return hg_; }
-  MatrixXd m_inv() const { return minv_; }
-  VectorXd nle() const { return nle_; }
-  std::vector<VectorXd> task_torques() const { return task_torques_; }
-  MatrixXd p() const { return p_; }
-  VectorXd qdd0() const { return qdd0_; }
-  VectorXd contact_force() const { return contact_force_; }
-  VectorXd estimator_q() const { return est_q_; }
-  VectorXd estimator_v() const { return est_v_; }
-  int support() const { return support_; }
-
- private:
-  VectorXd configuration(const Vec3& base_position, const Mat3& base_rotation, const VectorXd& lola) const {
-    if (lola.size() != n_act_) throw std::invalid_argument("NaoCore: expected 25 joint angles (LoLA order)");
-    VectorXd q(model_.nq);
-    q.head<3>() = base_position;
-    q.segment<4>(3) = Eigen::Quaterniond(base_rotation).coeffs();
-    for (int i = 0; i < n_act_; ++i) q(lola_q_[i]) = lola(i);
-    for (const auto& [q_child, v_child, q_parent, v_parent] : coupled_) q(q_child) = q(q_parent);
-    return q;
-  }
-
-  void task_terms(int kind, int frame, const std::vector<int>& rows, const VectorXd& target, const Mat3& rotation,
-                  MatrixXd& jac, VectorXd& drift, VectorXd& error) {
-    switch (kind) {
-      case kFrame: {
-        const pin::SE3& current = data_.oMf.at(frame);
-        Eigen::Matrix<double, 6, 1> e;
-        e.head<3>() = target.size() == 3 ? Vec3(target - current.translation()) : Vec3::Zero();
-        e.tail<3>() = pin::log3(Mat3(rotation * current.rotation().transpose()));
-        jac = frame_jacobian(frame)(rows, Eigen::all);
-        drift = frame_drift(frame)(rows);
-        error = e(rows);
-        break;
-      }
-      case kCom:
-        jac = jcom_(rows, Eigen::all);
-        drift = (hg_drift_.head<3>() / mass_)(rows);
-        error = target - com_(rows);
-        break;
-      case kMomentum:
-        jac = ag_(rows, Eigen::all);
-        drift = hg_drift_(rows);
-        error = VectorXd::Zero(static_cast<Eigen::Index>(rows.size()));
-        break;
-      default:
-        throw std::invalid_argument("NaoCore.solve: unknown task kind " + std::to_string(kind));
-    }
-    if (kind == kCom && error.size() != jac.rows())
-      throw std::invalid_argument("NaoCore.solve: task target has the wrong size");
-  }
-
-  pin::Model model_;
-  pin::Data data_, kin_;
-  std::vector<int> lola_q_, lola_v_;
-  std::vector<std::tuple<int, int, int, int>> coupled_;  // (q child, v child, q parent, v parent)
-  std::vector<int> soles_;
-  double dt_, filter_, mass_ = 0.0;
-  int nv_ = 0, n_act_ = 0, support_ = 0;
-  VectorXd q_, v_, nle_, hg_, hg_drift_, qdd_, qdd0_, contact_force_;
-  Vec3 com_, com_velocity_;
-  MatrixXd minv_, jcom_, ag_, p_, lam_s_;
-  Eigen::Matrix<double, 6, Eigen::Dynamic> frame_j_;
-  std::vector<VectorXd> task_torques_;
-  // estimator state
-  VectorXd est_q_, est_v_, last_encoders_;
-  std::vector<pin::SE3> feet_;
-};
-
-}  // namespace
 
 PYBIND11_MODULE(_wbosc_core, m) {
-  m.doc() = "The WBOSC's compiled hot path (state estimator, dynamics, tasks, prioritized solve); see wbosc_core.cpp";
+  m.doc() = "The WBOSC's compiled hot path: NaoCore (estimator, dynamics, tasks, solve) and KickCycle (a kick cycle)";
   py::class_<Pose>(m, "Pose")
       .def_readonly("rotation", &Pose::rotation)
       .def_readonly("translation", &Pose::translation);
@@ -409,4 +39,83 @@ PYBIND11_MODULE(_wbosc_core, m) {
       .def_property_readonly("estimator_q", &NaoCore::estimator_q)
       .def_property_readonly("estimator_v", &NaoCore::estimator_v)
       .def_property_readonly("support", &NaoCore::support);
+  py::class_<CycleConfig>(m, "CycleConfig")
+      .def(py::init<>())
+      .def_readwrite("obs_time", &CycleConfig::obs_time)
+      .def_readwrite("obs_joints", &CycleConfig::obs_joints)
+      .def_readwrite("obs_gyro", &CycleConfig::obs_gyro)
+      .def_readwrite("obs_angles", &CycleConfig::obs_angles)
+      .def_readwrite("obs_ball_visible", &CycleConfig::obs_ball_visible)
+      .def_readwrite("obs_ball", &CycleConfig::obs_ball)
+      .def_readwrite("dt", &CycleConfig::dt)
+      .def_readwrite("command_delay", &CycleConfig::command_delay)
+      .def_readwrite("predict_state", &CycleConfig::predict_state)
+      .def_readwrite("balance_enabled", &CycleConfig::balance_enabled)
+      .def_readwrite("balance_first", &CycleConfig::balance_first)
+      .def_readwrite("capture_point", &CycleConfig::capture_point)
+      .def_readwrite("k_xi", &CycleConfig::k_xi)
+      .def_readwrite("kp_z", &CycleConfig::kp_z)
+      .def_readwrite("kd_z", &CycleConfig::kd_z)
+      .def_readwrite("kp", &CycleConfig::kp)
+      .def_readwrite("kd", &CycleConfig::kd)
+      .def_readwrite("k_angular", &CycleConfig::k_angular)
+      .def_readwrite("angular_rows_standing", &CycleConfig::angular_rows_standing)
+      .def_readwrite("angular_rows_swinging", &CycleConfig::angular_rows_swinging)
+      .def_readwrite("torso", &CycleConfig::torso)
+      .def_readwrite("torso_below_kick", &CycleConfig::torso_below_kick)
+      .def_readwrite("torso_frame", &CycleConfig::torso_frame)
+      .def_readwrite("torso_kp", &CycleConfig::torso_kp)
+      .def_readwrite("torso_kd", &CycleConfig::torso_kd)
+      .def_readwrite("kick_kp", &CycleConfig::kick_kp)
+      .def_readwrite("kick_kd", &CycleConfig::kick_kd)
+      .def_readwrite("posture_kp", &CycleConfig::posture_kp)
+      .def_readwrite("posture_kd", &CycleConfig::posture_kd)
+      .def_readwrite("posture_target", &CycleConfig::posture_target)
+      .def_readwrite("camera_frame", &CycleConfig::camera_frame)
+      .def_readwrite("head_joints", &CycleConfig::head_joints)
+      .def_readwrite("head_q", &CycleConfig::head_q)
+      .def_readwrite("head_lower", &CycleConfig::head_lower)
+      .def_readwrite("head_upper", &CycleConfig::head_upper)
+      .def_readwrite("ball_radius", &CycleConfig::ball_radius)
+      .def_readwrite("soles", &CycleConfig::soles)
+      .def_readwrite("support_com_x", &CycleConfig::support_com_x)
+      .def_readwrite("crouch", &CycleConfig::crouch)
+      .def_readwrite("step_com_inward", &CycleConfig::step_com_inward)
+      .def_readwrite("sole_center_x", &CycleConfig::sole_center_x)
+      .def_readwrite("sole_center_y_outboard", &CycleConfig::sole_center_y_outboard)
+      .def_readwrite("sole_half", &CycleConfig::sole_half)
+      .def_readwrite("integration", &CycleConfig::integration)
+      .def_readwrite("pure", &CycleConfig::pure)
+      .def_readwrite("drift_correction", &CycleConfig::drift_correction)
+      .def_readwrite("lookahead", &CycleConfig::lookahead)
+      .def_readwrite("K", &CycleConfig::K)
+      .def_readwrite("D", &CycleConfig::D)
+      .def_readwrite("home", &CycleConfig::home)
+      .def_readwrite("lower", &CycleConfig::lower)
+      .def_readwrite("upper", &CycleConfig::upper)
+      .def_readwrite("stiffness_actions", &CycleConfig::stiffness_actions);
+  py::class_<CycleReferences>(m, "CycleReferences")
+      .def_readonly("stance", &CycleReferences::stance)
+      .def_readonly("single", &CycleReferences::single)
+      .def_readonly("swinging", &CycleReferences::swinging)
+      .def_readonly("feet", &CycleReferences::feet)
+      .def_readonly("com_xy", &CycleReferences::com_xy)
+      .def_readonly("crouch", &CycleReferences::crouch)
+      .def_readonly("foot", &CycleReferences::foot)
+      .def_readonly("p", &CycleReferences::p)
+      .def_readonly("v", &CycleReferences::v)
+      .def_readonly("a", &CycleReferences::a)
+      .def_readonly("yaw", &CycleReferences::yaw)
+      .def_readonly("yaw_rate", &CycleReferences::yaw_rate);
+  py::class_<KickCycle>(m, "KickCycle")
+      .def(py::init<NaoCore&, CycleConfig>(), py::arg("core"), py::arg("config"), py::keep_alive<1, 2>())
+      .def("reset", &KickCycle::reset, py::arg("left_xy"), py::arg("right_xy"), py::arg("com_height"))
+      .def("set_plan", &KickCycle::set_plan, py::arg("kick"), py::arg("step"))
+      .def("references", &KickCycle::references, py::arg("t"))
+      .def("act", &KickCycle::act, py::arg("obs"))
+      .def("act_at", &KickCycle::act_at, py::arg("obs"), py::arg("q"), py::arg("v"))
+      .def("replay", &KickCycle::replay)
+      .def_property_readonly("last_state", &KickCycle::last_state)
+      .def_property_readonly("failures", &KickCycle::failures)
+      .def_property_readonly("posture_target", &KickCycle::posture_target);
 }

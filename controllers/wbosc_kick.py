@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from controllers import compiled
-from controllers.balance import BALANCE_CONTROLLERS
+from controllers.balance import BALANCE_CONTROLLERS, CapturePointBalance
 from controllers.dynamics import NaoDynamics
 from controllers.estimation import StateEstimator
 from controllers.interfaces import BlackBoxInterface, IntegrationInterface, ServoGains
@@ -27,7 +27,7 @@ from controllers.registry import register_controller
 from controllers.support_step import StepTiming, SupportStep
 from controllers.tasks import FrameTask, OrientationTask, PostureTask, Task
 from controllers.wbosc import solve
-from nao_kick_env.action import LOWER, UPPER, targets_to_action
+from nao_kick_env.action import HOME, LOWER, UPPER, targets_to_action
 from nao_kick_env.kick_env import NaoKickEnv
 from nao_kick_env.robot import nao_v5 as nao
 from nao_kick_env.robot.lola import LOLA_JOINTS
@@ -44,6 +44,24 @@ STEP_COM_INWARD = 0.015  # [m] see _step_com_xy
 SWING_PHASES = ("swing", "strike", "wrap")  # the balance leaves the pitch angular momentum free in these
 SUPPORT_MARGIN = 0.015  # [m] the desired CoP stays this far inside the sole
 CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
+
+
+@dataclass
+class CycleReferences:
+    """What the plans ask of one control cycle at time t (``WboscKickController.references``)."""
+
+    stance: str  # the foot that carries the robot
+    single: bool  # one foot in the air
+    swinging: bool  # the kick leg swings (swing, strike, wrap-up): pitch momentum left free
+    feet: dict[str, np.ndarray]  # soles' ground positions (robot frame, xy [m])
+    com_xy: np.ndarray  # CoM ground reference [m]
+    crouch: float  # 0…1 of CROUCH
+    foot: str  # the foot in the air (the kick foot, or the support foot while it steps)
+    p: np.ndarray  # that sole's position [m], velocity [m/s], acceleration [m/s²] (if single)
+    v: np.ndarray
+    a: np.ndarray
+    yaw: float  # [rad]
+    yaw_rate: float  # [rad/s]
 
 
 @dataclass(frozen=True)
@@ -68,8 +86,8 @@ class WboscConfig:
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
     predict_state: bool = True  # run the WBOSC on the state predicted for when the command takes effect
     oracle_state: bool = False  # debugging only: use MuJoCo's true state instead of the estimate
-    backend: str = "auto"  # "compiled" (wbosc_core.cpp) | "python" (the reference modules) | "auto": compiled
-    # where it is built; both compute the same torques (tests/test_wbosc_core.py)
+    backend: str = "auto"  # "compiled" (the control cycle in C++: kick_cycle.hpp) | "python" (the reference
+    # modules) | "auto": compiled where it is built; both command the same kick (tests/test_wbosc_core.py)
 
     def __post_init__(self) -> None:
         if self.balance not in BALANCE_CONTROLLERS:
@@ -105,8 +123,6 @@ class WboscKickController:
         use_core = self.config.backend == "compiled" or (self.config.backend == "auto" and compiled.available())
         self.backend = "compiled" if use_core else "python"
         self.core = compiled.make_core(self.dyn, env.dt) if use_core else None
-        # the per-cycle state (update, frame poses, CoM, momentum), the estimator and the solve of the backend
-        self._hot = self.core if use_core else self.dyn
         self.estimator = compiled.CompiledEstimator(self.core) if use_core else StateEstimator(self.dyn, env.dt)
         self.balance = BALANCE_CONTROLLERS[self.config.balance]()
         gains = ServoGains.load()
@@ -125,12 +141,43 @@ class WboscKickController:
         self.soles = {"left": self.dyn.frame_id("l_sole"), "right": self.dyn.frame_id("r_sole")}
         self.hips = {"left": self.dyn.frame_id("LThigh"), "right": self.dyn.frame_id("RThigh")}
         self._slices = {k: slice(*v) for k, v in env.observation_structure.items()}
+        self._time_index = self._slices["time"].start
+        self._visible_index = self._slices["ball_visible"].start
+        self._ball_index = self._slices["ball_position"].start
         needs_calibration = self.config.strike_speed is None or self.config.aim_correction
         own = default_calibration_path(self.config.balance, env.timing.name)  # else the 100 Hz one
         path = self.config.calibration_path or (own if own.exists() else default_calibration_path(self.config.balance))
         self.calibration = KickCalibration.load(path) if needs_calibration else None
         n = env.action_space.shape[0]
         self._stiffness_action = np.ones(n - len(LOLA_JOINTS)) if env.control_stiffness else None
+        self.cycle = compiled.make_kick_cycle(self.core, **self._cycle_settings()) if use_core else None
+
+    def _cycle_settings(self) -> dict:
+        """The compiled cycle's constants (``CycleConfig`` in kick_cycle.hpp): this controller's."""
+        c, b, i, s = self.config, self.balance, self.interface, self.env.observation_structure
+        gains = {"k_xi": b.k_xi, "kp_z": b.kp_z, "kd_z": b.kd_z} if isinstance(b, CapturePointBalance) else {
+            "kp": b.kp, "kd": b.kd}
+        torso = {"torso": True, "torso_frame": self.torso.frame_id, "torso_kp": self.torso.kp,
+                 "torso_kd": self.torso.kd} if self.torso is not None else {}
+        integration = {"drift_correction": i.alpha, "lookahead": i.lookahead, "pure": i.pure} if isinstance(
+            i, IntegrationInterface) else {}
+        return {"obs_time": s["time"][0], "obs_joints": s["joint_position"][0], "obs_gyro": s["gyroscope"][0],
+                "obs_angles": s["torso_angles"][0], "obs_ball_visible": s["ball_visible"][0],
+                "obs_ball": s["ball_position"][0], "dt": self.env.dt,
+                "command_delay": self.env.timing.command_delay * self.env.dt, "predict_state": c.predict_state,
+                "balance_enabled": c.balance_enabled, "balance_first": c.balance_first,
+                "capture_point": isinstance(b, CapturePointBalance), **gains, "k_angular": b.k_angular,
+                "angular_rows_standing": b.angular_rows[False], "angular_rows_swinging": b.angular_rows[True],
+                **torso, "torso_below_kick": c.torso_below_kick, "kick_kp": c.kick_gains[0], "kick_kd": c.kick_gains[1],
+                "posture_kp": self.posture.kp, "posture_kd": self.posture.kd, "posture_target": self.posture.target,
+                "camera_frame": self._gaze_camera, "head_joints": self._head, "head_q": self._head_q.tolist(),
+                "head_lower": self._head_limits[0], "head_upper": self._head_limits[1],
+                "ball_radius": nao.BALL_RADIUS, "soles": [self.soles["left"], self.soles["right"]],
+                "support_com_x": c.support_com_x, "crouch": CROUCH, "step_com_inward": STEP_COM_INWARD,
+                "sole_center_x": nao.SOLE_CENTER_X, "sole_center_y_outboard": nao.SOLE_CENTER_Y_OUTBOARD,
+                "sole_half": _SOLE_HALF, "integration": isinstance(i, IntegrationInterface), **integration,
+                "K": i.K, "D": i.D, "home": HOME, "lower": LOWER, "upper": UPPER,
+                "stiffness_actions": 0 if self._stiffness_action is None else len(self._stiffness_action)}
 
     # ------------------------------------------------------------------ API
     def reset(self, obs: np.ndarray, info: dict) -> None:
@@ -144,30 +191,31 @@ class WboscKickController:
         on_one_leg = np.array((self.config.support_com_x - self.dyn.com[0], 0.0, -CROUCH))
         self._hips_on_one_leg = {s: self.dyn.frame_pose(f).translation + on_one_leg for s, f in self.hips.items()}
         self.com_height = float(self.dyn.com[2])
+        if self.cycle is not None:
+            self.cycle.reset(self._feet_start["left"][:2], self._feet_start["right"][:2], self.com_height)
         self.step: SupportStep | None = None  # planning reads the feet, which a step would move
-        self.step, self.plan = self._make_plan(o)
+        self._set_plan(*self._make_plan(o))
         self._ball_seen = bool(o["ball_visible"][0] > 0)  # else the first plan is a guess: re-plan at first sight
+        # the python backend's state (the compiled cycle keeps its own)
         self.last_qdd: np.ndarray | None = None  # the previous cycle's constrained accelerations
         # the last solve's (q, v, support frame ids, tasks in priority order), for inspection and benchmarks
         self.last_problem: tuple[np.ndarray, np.ndarray, list[int], list[Task]] | None = None
-        self.failures = 0  # control cycles whose solve broke down
+        self._failures = 0
+
+    @property
+    def failures(self) -> int:
+        """Control cycles of this episode whose solve broke down (the posture held instead)."""
+        return self.cycle.failures if self.cycle is not None else self._failures
 
     def act(self, obs: np.ndarray) -> np.ndarray:
+        t = float(obs[self._time_index])
+        self._replan(obs, t)
+        if self.cycle is not None:
+            return self.cycle.act_at(obs, *self._oracle_state()) if self.config.oracle_state else self.cycle.act(obs)
         o = self._parse(obs)
-        t = float(o["time"][0])
-        stance = self._stance_foot(t)
-        self.estimator.set_support(0 if stance == "left" else 1)
-        q, v = self._state(o)
-        visible = o["ball_visible"][0] > 0
-        moved = visible and np.hypot(*(o["ball_position"] - self.plan.ball_xy)) > REPLAN_DISTANCE
-        first_lift = self.step.t_lift if self.step is not None else self.plan.t_lift
-        if visible and not self._ball_seen:  # first sight (a frame comes ≤ 33 ms after reset)
-            self._ball_seen = True
-            self.step, self.plan = self._make_plan(o)
-        elif moved and t < first_lift:
-            self.step, self.plan = self._make_plan(o, keep_foot=True)
-        elif moved and t < self.plan.t_lift:  # the support step is under way: remake the kick from where it ends
-            self.step, self.plan = self._make_plan(o, keep_foot=True, keep_step=True)
+        self.estimator.set_support(0 if self._stance_foot(t) == "left" else 1)
+        q, v = self._oracle_state() if self.config.oracle_state else self.estimator.update(
+            o["joint_position"], o["gyroscope"], o["torso_angles"])
         delay = self.env.timing.command_delay * self.env.dt
         joints = o["joint_position"]
         if self.config.predict_state and self.last_qdd is not None and delay > 0:
@@ -180,51 +228,78 @@ class WboscKickController:
         sol = self._solve_at(q, v, t, ball)
         if sol is None:  # the estimate or the solve broke down (a fall under way): hold the posture, stiff
             self.last_qdd = None
-            self.failures += 1
+            self._failures += 1
             return self._action(o["joint_position"])
         torque, qdd = sol
         self.last_qdd = qdd
         act = self.dyn.lola_v
         return self._action(self.interface.targets(joints, v[act], torque, qdd[act], self.env.dt))
 
+    def _replan(self, obs: np.ndarray, t: float) -> None:
+        """A new plan at the ball's first sight, or when its estimate moved before the kick foot lifts."""
+        if not obs[self._visible_index] > 0:
+            return
+        if not self._ball_seen:  # first sight (a frame comes ≤ 33 ms after reset)
+            self._ball_seen = True
+            self._set_plan(*self._make_plan(self._parse(obs)))
+            return
+        ball = self.plan.ball_xy
+        if math.hypot(float(obs[self._ball_index]) - ball[0], float(obs[self._ball_index + 1]) - ball[1]) \
+                <= REPLAN_DISTANCE:
+            return
+        first_lift = self.step.t_lift if self.step is not None else self.plan.t_lift
+        if t < first_lift:
+            self._set_plan(*self._make_plan(self._parse(obs), keep_foot=True))
+        elif t < self.plan.t_lift:  # the support step is under way: remake the kick from where it ends
+            self._set_plan(*self._make_plan(self._parse(obs), keep_foot=True, keep_step=True))
+
+    def _set_plan(self, step: SupportStep | None, plan: KickPlan) -> None:
+        self.step, self.plan = step, plan
+        if self.cycle is not None:
+            self.cycle.set_plan(compiled.kick_spec(plan), compiled.step_spec(step))
+
+    def references(self, t: float) -> CycleReferences:
+        """What the plans ask of the control cycle at time t [s]."""
+        plan, step = self.plan, self.step
+        stepping = step is not None and t < step.t_done
+        motion = step if stepping else plan  # what moves the foot in the air now
+        feet = self._feet_at(t)
+        com_xy, crouch = self._com_reference(t, feet)
+        single = motion.single_support(t)
+        p, v, a, yaw, yaw_rate = motion.foot_reference(t)
+        return CycleReferences(self._stance_foot(t), single, plan.phase(t) in SWING_PHASES, feet, com_xy, crouch,
+                               motion.foot, p, v, a, yaw, yaw_rate)
+
     def _solve_at(self, q: np.ndarray, v: np.ndarray, t: float, ball_xy: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray] | None:
         """The prioritized torques (LoLA order) [N·m] and the accelerations q̈ they produce at state (q, v) and
         plan time t, the head turned towards the ball estimate ``ball_xy``; ``None`` if the solve breaks down."""
-        plan, step = self.plan, self.step
-        stepping = step is not None and t < step.t_done
-        stance = self._stance_foot(t)
-        motion = step if stepping else plan  # what moves the foot in the air now
-        single = motion.single_support(t)
-        hot = self._hot
-        hot.update(q, v)
+        r = self.references(t)
+        dyn = self.dyn
+        dyn.update(q, v)
         self._look_at(q, ball_xy)
-        feet = self._feet_at(t)
-        reference, crouch = self._com_reference(t, feet)
-        com_height = self.com_height - CROUCH * crouch
-        if single:
-            polygon = _sole_box(feet[stance], 1.0 if stance == "left" else -1.0)
-            contacts = [self.soles[stance]]
+        com_height = self.com_height - CROUCH * r.crouch
+        if r.single:
+            polygon = _sole_box(r.feet[r.stance], _side(r.stance))
+            contacts = [self.soles[r.stance]]
         else:
-            lo_l, hi_l = _sole_box(feet["left"], 1.0)
-            lo_r, hi_r = _sole_box(feet["right"], -1.0)
+            lo_l, hi_l = _sole_box(r.feet["left"], 1.0)
+            lo_r, hi_r = _sole_box(r.feet["right"], -1.0)
             polygon = (np.minimum(lo_l, lo_r), np.maximum(hi_l, hi_r))
             contacts = [self.soles["left"], self.soles["right"]]
-        swinging = plan.phase(t) in SWING_PHASES
-        balance = self.balance.update(hot, reference, com_height, polygon, swinging)
+        balance = self.balance.update(dyn, r.com_xy, com_height, polygon, r.swinging)
         if self.torso is not None:  # upright: roll and pitch to zero, the yaw left as it is
-            rot = hot.frame_pose(self.torso.frame_id).rotation
+            rot = dyn.frame_pose(self.torso.frame_id).rotation
             self.torso.target = pin.rpy.rpyToMatrix(0.0, 0.0, math.atan2(rot[1, 0], rot[0, 0]))
         if not self.config.balance_enabled:
             upper = [] if self.torso is None else [self.torso]
         else:
             upper = [balance] if self.torso is None else [balance, self.torso]
         tasks = list(upper)
-        if single:
-            pos, vel, acc, yaw, yaw_rate = motion.foot_reference(t)
-            task = self.kick_tasks[motion.foot]
-            task.set_target(pos, pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.concatenate((vel, (0.0, 0.0, yaw_rate))),
-                            np.concatenate((acc, np.zeros(3))))
+        if r.single:
+            task = self.kick_tasks[r.foot]
+            task.set_target(r.p, pin.rpy.rpyToMatrix(0.0, 0.0, r.yaw), np.concatenate((r.v, (0.0, 0.0, r.yaw_rate))),
+                            np.concatenate((r.a, np.zeros(3))))
             if self.torso is not None and self.config.torso_below_kick:
                 lead = upper[:-1]  # balance, if on
                 tasks = [*lead, task, self.torso] if self.config.balance_first else [task, *lead, self.torso]
@@ -232,21 +307,18 @@ class WboscKickController:
                 tasks = [*upper, task] if self.config.balance_first else [task, *upper]
         tasks.append(self.posture)
         self.last_problem = (q, v, contacts, tasks)
-        if self.core is not None:
-            torque, qdd = compiled.solve(self.core, contacts, tasks)
-        else:
-            try:
-                with np.errstate(over="ignore", invalid="ignore"):  # a diverged estimate: non-finite, caught below
-                    sol = solve(self.dyn, contacts, tasks)
-            except np.linalg.LinAlgError:
-                return None
-            torque, qdd = sol.torque, sol.qdd
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):  # a diverged estimate: non-finite, caught below
+                sol = solve(dyn, contacts, tasks)
+        except np.linalg.LinAlgError:
+            return None
+        torque, qdd = sol.torque, sol.qdd
         return (torque, qdd) if math.isfinite(float(torque.sum()) + float(qdd.sum())) else None  # no inf, no NaN
 
     def _look_at(self, q: np.ndarray, ball_xy: np.ndarray) -> None:
         """Posture targets of HeadYaw/HeadPitch that centre the ball in the bottom camera (the ball near the
         feet is at the edge of its 61° × 48° view with the head straight)."""
-        camera = self._hot.frame_pose(self._gaze_camera)
+        camera = self.dyn.frame_pose(self._gaze_camera)
         x, y, z = (np.array((ball_xy[0], ball_xy[1], nao.BALL_RADIUS)) - camera.translation) @ camera.rotation  # camera
         errors = (math.atan2(y, x), math.atan2(-z, math.hypot(x, y)))  # yaw, pitch (+ = the ball is below)
         target, (lower, upper) = self.posture.target, self._head_limits
@@ -264,9 +336,8 @@ class WboscKickController:
         values = np.asarray(obs, dtype=np.float64)
         return {k: values[s] for k, s in self._slices.items()}
 
-    def _state(self, o: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        if not self.config.oracle_state:
-            return self.estimator.update(o["joint_position"], o["gyroscope"], o["torso_angles"])
+    def _oracle_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """MuJoCo's true (q, v) in the robot frame (``oracle_state``, for debugging)."""
         sim = self.env.sim
         rot = self.env._robot_rot
         R3 = np.eye(3)

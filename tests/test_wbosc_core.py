@@ -145,22 +145,91 @@ def test_core_estimator_follows_the_python_estimator_through_a_support_change(dy
     env.close()
 
 
+# (timing, stiffness actions, config): every branch of the compiled cycle. The torso task goes without the balance
+# task: with it the two are nearly dependent (roll/pitch of the torso vs. the angular momentum), and their
+# damped inverses differ between the backends by ~1e-5 of the torque (NaoCore.solve itself, not the cycle)
+CYCLE_VARIANTS = {"cmm-blackbox": ("v5", False, {}),
+                  "cp-integration-v6-stiffness": ("v6", True, {"balance": "cp", "interface": "integration"}),
+                  "foot-above-balance": ("v5", False, {"balance_first": False}),
+                  "torso-without-balance": ("v5", False, {"torso_gains": (20.0, 6.0), "torso_below_kick": True,
+                                                          "balance_enabled": False}),
+                  "oracle-state": ("v5", False, {"oracle_state": True})}
+
+
 @needs_core
-def test_compiled_and_python_controllers_command_the_same_kick():
-    actions = {}
+@pytest.mark.parametrize("variant", list(CYCLE_VARIANTS))
+def test_compiled_and_python_controllers_command_the_same_kick(variant):
+    timing, stiffness, settings = CYCLE_VARIANTS[variant]
+    actions, failures = {}, {}
     for backend in ("python", "compiled"):
-        env = NaoKickEnv(noise="nominal", episode_duration_s=1.5)
-        ctrl = WboscKickController(env, WboscConfig(backend=backend))
-        assert ctrl.backend == backend
+        env = NaoKickEnv(timing=timing, noise="nominal", control_stiffness=stiffness, episode_duration_s=1.5)
+        ctrl = WboscKickController(env, WboscConfig(backend=backend, **settings))
+        assert ctrl.backend == backend and (ctrl.cycle is not None) == (backend == "compiled")
         obs, info = env.reset(seed=6, options={"task": KickTask("right", np.array((0.27, -0.055)), 0.0, 1.5)})
         ctrl.reset(obs, info)
         actions[backend] = []
-        for _ in range(120):  # weight shift, lift and the swing's start: double and single support
+        for _ in range(round(1.2 / env.dt)):  # weight shift, lift and the swing's start: double and single support
             action = ctrl.act(obs)
             actions[backend].append(action)
             obs, *_ = env.step(action)
+        failures[backend] = ctrl.failures
         env.close()
-    np.testing.assert_allclose(np.array(actions["compiled"]), np.array(actions["python"]), atol=1e-5)
+    compiled_actions, python_actions = np.array(actions["compiled"]), np.array(actions["python"])
+    assert compiled_actions.dtype == np.float32 and compiled_actions.shape == python_actions.shape
+    np.testing.assert_allclose(compiled_actions, python_actions, atol=1e-5)
+    assert failures["compiled"] == failures["python"] == 0
+
+
+# kicks whose plans cover a support step and a turned kick (ball position [m], direction [rad], distance [m])
+REFERENCE_KICKS = {"straight": ((0.27, -0.055), 0.0, 1.5), "turned": ((0.25, 0.02), -0.35, 1.0),
+                   "turned-after-a-support-step": ((0.27, 0.05), 0.35, 1.0)}
+
+
+@needs_core
+@pytest.mark.parametrize("kick", list(REFERENCE_KICKS))
+def test_compiled_cycle_references_equal_the_python_references(kick):
+    ball, direction, distance = REFERENCE_KICKS[kick]
+    env = NaoKickEnv(noise="none", episode_duration_s=1.0)
+    ctrl = WboscKickController(env, WboscConfig(backend="compiled"))
+    obs, info = env.reset(seed=0, options={"task": KickTask("right", np.array(ball), direction, distance)})
+    ctrl.reset(obs, info)
+    assert (ctrl.step is not None) == kick.endswith("support-step")
+    assert (abs(ctrl.plan.direction) > 0.2) == kick.startswith("turned")
+    sides = ("left", "right")
+    phases = set()
+    for t in np.arange(0.0, ctrl.plan.t_done + 0.3, 0.002):
+        python, mirror = ctrl.references(float(t)), ctrl.cycle.references(float(t))
+        phases.add((python.single, python.swinging, python.stance, python.foot))
+        assert (sides[mirror.stance], mirror.single, mirror.swinging) == (python.stance, python.single, python.swinging)
+        np.testing.assert_allclose(mirror.com_xy, python.com_xy, atol=1e-12)
+        assert mirror.crouch == pytest.approx(python.crouch, abs=1e-12)
+        for k, side in enumerate(sides):
+            np.testing.assert_allclose(mirror.feet[k], python.feet[side], atol=1e-15)
+        if python.single:
+            assert sides[mirror.foot] == python.foot
+            for got, want in ((mirror.p, python.p), (mirror.v, python.v), (mirror.a, python.a)):
+                np.testing.assert_allclose(got, want, atol=1e-9)
+            assert (mirror.yaw, mirror.yaw_rate) == pytest.approx((python.yaw, python.yaw_rate), abs=1e-12)
+    # every stage was compared: double support, the kick foot lifted, swinging, and the stepping foot if any
+    assert {(False, False), (True, False), (True, True)} <= {p[:2] for p in phases}
+    if ctrl.step is not None:
+        assert {(True, False, ctrl.plan.foot, ctrl.step.foot), (True, False, ctrl.step.foot, ctrl.plan.foot)} <= phases
+    env.close()
+
+
+@needs_core
+def test_compiled_cycle_rejects_bad_settings_and_needs_a_plan(dyn, core):
+    with pytest.raises(AttributeError, match="no setting 'kick_gain'"):
+        compiled.make_kick_cycle(core, kick_gain=1.0)
+    with pytest.raises(ValueError, match="need 25 values"):
+        compiled.make_kick_cycle(core, posture_target=np.zeros(3))
+    home = np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS])
+    cycle = compiled.make_kick_cycle(core, posture_target=home, K=np.ones(25), D=np.zeros(25), home=home,
+                                     lower=home - 1, upper=home + 1)
+    with pytest.raises(RuntimeError, match="no plan"):
+        cycle.references(0.0)
+    with pytest.raises(RuntimeError, match="no cycle solved"):
+        cycle.replay()
 
 
 def test_a_missing_core_is_reported_with_the_way_out(dyn, monkeypatch):
