@@ -30,6 +30,7 @@ PYBIND11_MODULE(_wbosc_core, m) {
       .def_property_readonly("com", &NaoCore::com)
       .def_property_readonly("com_velocity", &NaoCore::com_velocity)
       .def_property_readonly("hg", &NaoCore::hg)
+      .def_property_readonly("hg_drift", &NaoCore::hg_drift)
       .def_property_readonly("M_inv", &NaoCore::m_inv)
       .def_property_readonly("nle", &NaoCore::nle)
       .def_property_readonly("task_torques", &NaoCore::task_torques)

@@ -22,7 +22,6 @@
 #include <tuple>
 #include <vector>
 
-#include "pinocchio/algorithm/centroidal.hpp"
 #include "pinocchio/algorithm/cholesky.hpp"
 #include "pinocchio/algorithm/compute-all-terms.hpp"
 #include "pinocchio/algorithm/frames.hpp"
@@ -156,17 +155,19 @@ class NaoCore {
     support_ = foot;
   }
 
+  // One kinematics pass, where estimation.py has three: with the torso at the origin, turning it by the yaw
+  // correction turns every frame and every Jacobian row alike, so the sole's position is the turned one and the
+  // base velocity's equations (J_lin rows, both sides) are the same before and after the turn.
   std::pair<VectorXd, VectorXd> estimate(const VectorXd& encoders, const Vec3& gyro, const Eigen::Vector2d& angles) {
     const Mat3 rot_rp = pin::rpy::rpyToMatrix(angles(0), angles(1), 0.0);
     VectorXd q = configuration(Vec3::Zero(), rot_rp, encoders);
-    pin::framesForwardKinematics(model_, kin_, q);
+    pin::computeJointJacobians(model_, kin_, q);  // and the joint placements
     const pin::FrameIndex sole = soles_[support_];
+    const pin::SE3 sole_now = pin::updateFramePlacement(model_, kin_, sole);
     const pin::SE3& ground = feet_[support_];
-    const double yaw_err = yaw_of(kin_.oMf[sole].rotation()) - yaw_of(ground.rotation());
-    const Mat3 rot = yaw_rotation(-yaw_err) * rot_rp;
-    q.segment<4>(3) = Eigen::Quaterniond(rot).coeffs();
-    pin::framesForwardKinematics(model_, kin_, q);
-    q.head<3>() = ground.translation() - kin_.oMf[sole].translation();
+    const Mat3 yaw_fix = yaw_rotation(-(yaw_of(sole_now.rotation()) - yaw_of(ground.rotation())));
+    q.segment<4>(3) = Eigen::Quaterniond(Mat3(yaw_fix * rot_rp)).coeffs();
+    q.head<3>() = ground.translation() - yaw_fix * sole_now.translation();
     VectorXd v = VectorXd::Zero(nv_);
     for (int i = 0; i < n_act_; ++i) {
       const double raw = (encoders(i) - last_encoders_(i)) / dt_;
@@ -175,8 +176,7 @@ class NaoCore {
     last_encoders_ = encoders;
     for (const auto& [q_child, v_child, q_parent, v_parent] : coupled_) v(v_child) = v(v_parent);
     v.segment<3>(3) = gyro;
-    // the linear base velocity keeping the support foot still
-    pin::computeJointJacobians(model_, kin_, q);
+    // the linear base velocity keeping the support foot still (the Jacobian of the pass above: see the top)
     frame_j_.setZero();
     pin::getFrameJacobian(model_, kin_, sole, kWorld, frame_j_);
     const Eigen::Matrix<double, 3, Eigen::Dynamic> jl = frame_j_.topRows<3>();
@@ -191,6 +191,7 @@ class NaoCore {
     if (q.size() != model_.nq || v.size() != nv_) throw std::invalid_argument("NaoCore.update: wrong q/v size");
     q_ = q;
     v_ = v;
+    data_.f[0].setZero();  // computeAllTerms adds the bodies' forces into it without clearing it (see below)
     pin::computeAllTerms(model_, data_, q_, v_);
     pin::cholesky::decompose(model_, data_);
     pin::cholesky::computeMinv(model_, data_, minv_);
@@ -199,10 +200,14 @@ class NaoCore {
     com_velocity_ = data_.vcom[0];
     jcom_ = data_.Jcom;
     ag_ = data_.Ag;
-    pin::computeCentroidalMomentumTimeVariation(model_, data_, q_, v_, VectorXd::Zero(nv_));
     pin::updateFramePlacements(model_, data_);
     hg_ = data_.hg.toVector();
+    // computeAllTerms also leaves data.a at q̈ = 0 (the frame drifts read it) and data.dhg, from data.f[0], at
+    // q̈ = 0 with the weight in it (its forces are I·(a − g) + v × I·v): without the weight, it is
+    // computeCentroidalMomentumTimeVariation's rate (what dynamics.py uses) without that function's two passes.
+    // (Pinocchio 4.1 never zeroes data.f[0] there, so its dhg grows by the weight on every call: cleared above.)
     hg_drift_ = data_.dhg.toVector();
+    hg_drift_.head<3>() += mass_ * model_.gravity.linear();
   }
 
   Pose frame_pose(int frame) const { return {data_.oMf.at(frame).rotation(), data_.oMf.at(frame).translation()}; }
@@ -308,6 +313,7 @@ class NaoCore {
   Vec3 com() const { return com_; }
   Vec3 com_velocity() const { return com_velocity_; }
   VectorXd hg() const { return hg_; }
+  VectorXd hg_drift() const { return hg_drift_; }
   MatrixXd m_inv() const { return minv_; }
   VectorXd nle() const { return nle_; }
   std::vector<VectorXd> task_torques() const { return task_torques_; }

@@ -6,6 +6,10 @@ kick-foot trajectory, the joint posture (whose head targets keep the ball in the
 calibration. Where the kick does not fit from where the robot stands, the support foot steps first
 (``support_step.py``; during the step the kick foot carries the robot). Registered as ``wbosc-cp`` and
 ``wbosc-cmm``.
+
+Planning is Python on both backends; the compiled backend runs the rest of each cycle (support foot, estimate,
+references, gaze, balance, tasks, solve, interface, action) in C++ (``kick_cycle.hpp``), this module's
+``act`` and ``_solve_at`` being its reference.
 """
 
 from __future__ import annotations

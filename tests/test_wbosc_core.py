@@ -73,6 +73,7 @@ def test_core_dynamics_terms_equal_pinocchio_in_python(dyn, core):
         np.testing.assert_allclose(core.com, dyn.com, atol=1e-12)
         np.testing.assert_allclose(core.com_velocity, dyn.com_velocity, atol=1e-12)
         np.testing.assert_allclose(core.hg, dyn.hg, atol=1e-12)
+        np.testing.assert_allclose(core.hg_drift, dyn.hg_drift, atol=1e-10)
         for f in frames:
             np.testing.assert_allclose(core.frame_jacobian(f), dyn.frame_jacobian(f), atol=1e-12)
             np.testing.assert_allclose(core.frame_drift(f), dyn.frame_drift(f), atol=1e-10)
