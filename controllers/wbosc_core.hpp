@@ -13,7 +13,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <Eigen/LU>
 
 #include <cmath>
@@ -71,7 +71,9 @@ bool invertible(const MatrixXd& m) {
 
 // The minimum-norm least-squares solution of m·x = b for a symmetric positive semi-definite m, the ranks
 // cut at kPinvCutoff relative to the largest pivot: wbosc._psd_pinv(m) @ b without an eigen-decomposition
-// (the WBOSC's spectra have a gap of eight orders of magnitude around the cut-off, so both ranks agree).
+// (the WBOSC's spectra have a gap of eight orders of magnitude around the cut-off, so both ranks agree). Not the
+// basic solution of a pivoted QR: the directions cut off are small, not null, and it can put large components
+// there (a test's torques differed by 90 N·m).
 VectorXd psd_lstsq(const MatrixXd& m, const VectorXd& b) {
   Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod;
   cod.setThreshold(kPinvCutoff);
@@ -251,7 +253,9 @@ class NaoCore {
     for (int i = 0; i < n_act_; ++i) phi.row(i) = p_.row(lola_v_[i]);
     const MatrixXd w = spd_inverse(phi + (kRegularization * phi.trace() / n_act_) * MatrixXd::Identity(n_act_, n_act_));
 
+    // the projector N starts as I: until a task has projected it, its products are skipped (they are exact copies)
     MatrixXd projector = MatrixXd::Identity(n_act_, n_act_);
+    bool projected = false;
     VectorXd torque = VectorXd::Zero(n_act_);
     task_torques_.clear();
     MatrixXd t, t_tilde, wtt, inertia;
@@ -283,18 +287,26 @@ class NaoCore {
         throw std::invalid_argument("NaoCore.solve: task " + std::to_string(k) + " references have the wrong size");
       residual = a_ref + kp * error + kd * (v_ref - task_velocity) - (task_qdd0 + drift);
       residual.noalias() -= t * torque;
-      t_tilde.noalias() = t * projector;
+      if (projected) t_tilde.noalias() = t * projector;
+      else t_tilde = t;
       wtt.noalias() = w * t_tilde.transpose();
       inertia.noalias() = t_tilde * wtt;
       if (k + 1 == tasks.size()) {  // typically the posture: rank-deficient once projected
-        gamma.noalias() = projector * (wtt * psd_lstsq(inertia, residual));
+        gamma.noalias() = wtt * psd_lstsq(inertia, residual);
+        if (projected) gamma = projector * gamma;
       } else {
         const MatrixXd lam =
             spd_inverse(inertia + (kRegularization * inertia.trace() / dim + 1e-14) * MatrixXd::Identity(dim, dim));
         const MatrixXd gain = wtt * lam;
-        gamma.noalias() = projector * (gain * residual);
-        const MatrixXd projected_gain = projector * gain;
-        projector.noalias() -= projected_gain * t_tilde;
+        gamma.noalias() = gain * residual;
+        if (projected) {
+          gamma = projector * gamma;
+          const MatrixXd projected_gain = projector * gain;
+          projector.noalias() -= projected_gain * t_tilde;
+        } else {
+          projector.noalias() -= gain * t_tilde;
+          projected = true;
+        }
       }
       torque += gamma;
       task_torques_.push_back(gamma);
