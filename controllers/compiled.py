@@ -1,7 +1,7 @@
 """The compiled WBOSC (``wbosc_core.hpp``, ``kick_cycle.hpp``): the same estimator, dynamics, task terms and
 prioritized solve as the Python modules (``NaoCore``), and the WBOSC kick's whole control cycle on it
 (``KickCycle``: references, gaze, balance law, tasks, solve, interface, action); the Python code stays the
-reference.
+reference. A cycle takes ≈ 1/4…1/9 of the Python backend's time (``nao-kick bench wbosc``).
 
 The core is an optional extension (built by ``pip install``; see ``setup.py``). ``make_core`` hands it the
 Pinocchio model that ``NaoDynamics`` built from the parameter table — joints, bodies and frames, so frame ids
