@@ -241,3 +241,23 @@ def test_a_missing_core_is_reported_with_the_way_out(dyn, monkeypatch):
         compiled.make_core(dyn, 0.01)
     with pytest.raises(ValueError, match="backend must be"):
         WboscConfig(backend="fortran")
+
+
+@needs_core
+def test_compiled_cycle_replay_repeats_the_last_solve_at_its_state():
+    env = NaoKickEnv(noise="nominal", episode_duration_s=1.5)
+    ctrl = WboscKickController(env, WboscConfig(backend="compiled"))
+    obs, info = env.reset(seed=2, options={"task": KickTask("right", np.array((0.27, -0.055)), 0.0, 1.5)})
+    ctrl.reset(obs, info)
+    for _ in range(round(1.0 / env.dt)):  # into single support
+        obs, *_ = env.step(ctrl.act(obs))
+    assert ctrl.plan.single_support(float(obs[ctrl._time_index]) - env.dt)
+    torques = [tau.copy() for tau in ctrl.core.task_torques]
+    q, v = ctrl.cycle.last_state
+    ctrl.core.update(q + 0.01 * (q != 0), v + 0.1)  # somewhere else, so the replay has to restore the state
+    ctrl.cycle.replay()
+    np.testing.assert_array_equal(ctrl.core.q, q)
+    assert len(ctrl.core.task_torques) == len(torques) == 3  # balance, kick foot, posture
+    for got, want in zip(ctrl.core.task_torques, torques, strict=True):
+        np.testing.assert_array_equal(got, want)
+    env.close()
