@@ -251,7 +251,7 @@ def test_compiled_cycle_replay_repeats_the_last_solve_at_its_state():
     ctrl.reset(obs, info)
     for _ in range(round(1.0 / env.dt)):  # into single support
         obs, *_ = env.step(ctrl.act(obs))
-    assert ctrl.plan.single_support(float(obs[ctrl._time_index]) - env.dt)
+    assert ctrl.plan.single_support(float(obs[env.observation_structure["time"][0]]) - env.dt)
     torques = [tau.copy() for tau in ctrl.core.task_torques]
     q, v = ctrl.cycle.last_state
     ctrl.core.update(q + 0.01 * (q != 0), v + 0.1)  # somewhere else, so the replay has to restore the state
