@@ -240,18 +240,18 @@ class KickCycle {
 
   // the action (25 joints + stiffness entries) for one observation, on the estimated state
   Eigen::VectorXf act(const Eigen::Ref<const Eigen::VectorXf>& obs) {
-    const double t = obs(c_.obs_time);
-    core_.estimator_set_support(references(t).stance);
+    const CycleReferences r = references(obs(c_.obs_time));
+    core_.estimator_set_support(r.stance);
     const auto [q, v] = core_.estimate(reading(obs, c_.obs_joints, n_act()), reading(obs, c_.obs_gyro, 3),
                                        reading(obs, c_.obs_angles, 2));
-    return control(obs, t, q, v);
+    return control(obs, r, q, v);
   }
 
   // the same on a given state (q [nq], v [nv]) instead of the estimate (WboscConfig.oracle_state)
   Eigen::VectorXf act_at(const Eigen::Ref<const Eigen::VectorXf>& obs, const VectorXd& q, const VectorXd& v) {
-    const double t = obs(c_.obs_time);
-    core_.estimator_set_support(references(t).stance);
-    return control(obs, t, q, v);
+    const CycleReferences r = references(obs(c_.obs_time));
+    core_.estimator_set_support(r.stance);
+    return control(obs, r, q, v);
   }
 
   // the last cycle's dynamics update and prioritized solve again (benchmarks), nothing else changed
@@ -263,7 +263,6 @@ class KickCycle {
 
   std::pair<VectorXd, VectorXd> last_state() const { return {last_q_, last_v_}; }
   int failures() const { return failures_; }
-  VectorXd posture_target() const { return posture_target_; }
 
  private:
   int n_act() const { return static_cast<int>(core_.lola_v_indices().size()); }
@@ -273,16 +272,20 @@ class KickCycle {
     return obs.segment(start, size).cast<double>();
   }
 
+  static double side(int foot) { return foot == 0 ? 1.0 : -1.0; }  // wbosc_kick._side: +1 left, −1 right
+
   Vec2 step_com_xy(const std::array<Vec2, 2>& feet, int stance) const {  // WboscKickController._step_com_xy
-    return feet[stance] + Vec2(c_.sole_center_x, -(stance == 0 ? 1.0 : -1.0) * c_.step_com_inward);
+    return feet[stance] + Vec2(c_.sole_center_x, -side(stance) * c_.step_com_inward);
   }
 
   std::pair<Vec2, Vec2> sole_box(const Vec2& center, int foot) const {  // wbosc_kick._sole_box
-    const Vec2 middle(center(0) + c_.sole_center_x, center(1) + (foot == 0 ? 1.0 : -1.0) * c_.sole_center_y_outboard);
+    const Vec2 middle(center(0) + c_.sole_center_x, center(1) + side(foot) * c_.sole_center_y_outboard);
     return {middle - c_.sole_half, middle + c_.sole_half};
   }
 
-  Eigen::VectorXf control(const Eigen::Ref<const Eigen::VectorXf>& obs, double t, VectorXd q, VectorXd v) {
+  // the cycle after the support foot is set, at state (q, v) and the references r of the observation's time
+  Eigen::VectorXf control(const Eigen::Ref<const Eigen::VectorXf>& obs, const CycleReferences& r, VectorXd q,
+                          VectorXd v) {
     const VectorXd encoders = reading(obs, c_.obs_joints, n_act());
     VectorXd joints = encoders;
     const double delay = c_.command_delay;
@@ -295,7 +298,7 @@ class KickCycle {
     const bool visible = obs(c_.obs_ball_visible) > 0;
     const Vec2 ball = visible ? Vec2(reading(obs, c_.obs_ball, 2)) : kick_.ball_xy;
     VectorXd torque, qdd;
-    if (!solve_at(q, v, t, ball, torque, qdd)) {  // a fall under way: hold the posture
+    if (!solve_at(q, v, r, ball, torque, qdd)) {  // a fall under way: hold the posture
       last_qdd_.reset();
       ++failures_;
       return action(encoders);
@@ -309,8 +312,8 @@ class KickCycle {
     return action(interface_targets(joints, qd, torque, qdd_act));
   }
 
-  bool solve_at(const VectorXd& q, const VectorXd& v, double t, const Vec2& ball, VectorXd& torque, VectorXd& qdd) {
-    const CycleReferences r = references(t);
+  bool solve_at(const VectorXd& q, const VectorXd& v, const CycleReferences& r, const Vec2& ball, VectorXd& torque,
+                VectorXd& qdd) {
     core_.update(q, v);
     look_at(q, ball);
     const double com_height = com_height_ - c_.crouch * r.crouch;

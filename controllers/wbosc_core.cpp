@@ -117,6 +117,5 @@ PYBIND11_MODULE(_wbosc_core, m) {
       .def("act_at", &KickCycle::act_at, py::arg("obs"), py::arg("q"), py::arg("v"))
       .def("replay", &KickCycle::replay)
       .def_property_readonly("last_state", &KickCycle::last_state)
-      .def_property_readonly("failures", &KickCycle::failures)
-      .def_property_readonly("posture_target", &KickCycle::posture_target);
+      .def_property_readonly("failures", &KickCycle::failures);
 }

@@ -165,9 +165,9 @@ class WboscKickController:
                  "torso_kd": self.torso.kd} if self.torso is not None else {}
         integration = {"drift_correction": i.alpha, "lookahead": i.lookahead, "pure": i.pure} if isinstance(
             i, IntegrationInterface) else {}
-        return {"obs_time": s["time"][0], "obs_joints": s["joint_position"][0], "obs_gyro": s["gyroscope"][0],
-                "obs_angles": s["torso_angles"][0], "obs_ball_visible": s["ball_visible"][0],
-                "obs_ball": s["ball_position"][0], "dt": self.env.dt,
+        return {"obs_time": self._time_index, "obs_joints": s["joint_position"][0], "obs_gyro": s["gyroscope"][0],
+                "obs_angles": s["torso_angles"][0], "obs_ball_visible": self._visible_index,
+                "obs_ball": self._ball_index, "dt": self.env.dt,
                 "command_delay": self.env.timing.command_delay * self.env.dt, "predict_state": c.predict_state,
                 "balance_enabled": c.balance_enabled, "balance_first": c.balance_first,
                 "capture_point": isinstance(b, CapturePointBalance), **gains, "k_angular": b.k_angular,
