@@ -1,4 +1,4 @@
-"""Build of the optional compiled WBOSC core (controllers/wbosc_core.cpp); everything else is in pyproject.toml.
+"""Build of the optional compiled WBOSC core (nao_kick/controllers/wbosc_core.cpp); the rest is in pyproject.toml.
 
 The core compiles against the Pinocchio headers of the ``pin`` wheel (its cmeel prefix), the Eigen headers
 of ``cmeel-eigen`` and pybind11, with AVX2 + FMA where the building CPU has them (build it where it runs). It is
@@ -35,9 +35,9 @@ def vector_flags() -> list[str]:
 
 prefix = cmeel_prefix()
 core = Pybind11Extension(
-    "controllers._wbosc_core",
-    ["controllers/wbosc_core.cpp"],
-    depends=["controllers/wbosc_core.hpp", "controllers/kick_cycle.hpp"],
+    "nao_kick.controllers._wbosc_core",
+    ["nao_kick/controllers/wbosc_core.cpp"],
+    depends=["nao_kick/controllers/wbosc_core.hpp", "nao_kick/controllers/kick_cycle.hpp"],
     include_dirs=[str(prefix / "include"), str(prefix / "include" / "eigen3")],
     # Pinocchio header-only (its templates instantiated here, nothing linked from libpinocchio_default): the
     # core may then use this CPU's vector instructions without breaking Eigen's alignment ABI with the library

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from nao_kick_env.robot import nao_v5 as nao
-from nao_kick_env.robot.lola import LOLA_JOINTS
+from nao_kick.robot import nao_v5 as nao
+from nao_kick.robot.lola import LOLA_JOINTS
 
 HOME = np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS])
 LOWER = np.array([nao.joint(n).lower for n in LOLA_JOINTS])

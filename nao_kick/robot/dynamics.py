@@ -1,4 +1,4 @@
-"""Rigid-body dynamics of the NAO on Pinocchio, from the project's own model (``nao_kick_env.robot.urdf``).
+"""Rigid-body dynamics of the NAO on Pinocchio, from the project's own model (``nao_kick.robot.urdf``).
 
 Configuration ``q`` (33) = free-flyer (position [m], quaternion x, y, z, w) + 26 joints; velocity ``v`` (32) =
 free-flyer (linear, angular, both in the torso frame) + 26 joints. RHipYawPitch is an independent joint here;
@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from nao_kick_env.robot.lola import COUPLED_JOINTS, LOLA_JOINTS
-from nao_kick_env.robot.urdf import urdf_xml
+from nao_kick.robot.lola import COUPLED_JOINTS, LOLA_JOINTS
+from nao_kick.robot.urdf import urdf_xml
 
 WORLD = pin.LOCAL_WORLD_ALIGNED  # frame Jacobians: velocities at the frame origin, world axes
 

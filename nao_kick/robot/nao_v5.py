@@ -16,6 +16,9 @@ from dataclasses import dataclass
 
 Vec3 = tuple[float, float, float]
 
+MODEL_VERSION = "1.1.0"  # of the generated models (models/nao/CHANGELOG.md); bump when a value below changes
+MODEL_DATE = "2026-12-12"  # ISO date of that version
+
 _S = 1.0 / math.sqrt(2.0)  # the hip-yaw-pitch axes are at 45° (FACTS §3.1); the URDF rounds to 0.707106
 
 
@@ -234,6 +237,9 @@ HOME_POSE: dict[str, float] = {
 }
 
 # SPL ball and field (FACTS §8).
+# The nominal kick spot (the project's convention, not a NAO fact): the ball centre this far ahead of the torso
+# and beside it, left foot (+y) or right (−y), i.e. ≈ 0.11 m ahead of the toe [m]
+KICK_SPOT = (0.27, 0.055)
 BALL_RADIUS = 0.05
 BALL_MASS = 0.044
 FIELD_LENGTH = 9.0
