@@ -14,8 +14,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nao_kick_env.kick_env import NaoKickEnv
-from nao_kick_env.vision.observers import VisionObserver
+from nao_kick.env.kick_env import NaoKickEnv
+from nao_kick.env.vision.observers import VisionObserver
 
 GREEN, RED, BLUE = (0, 220, 0), (255, 40, 40), (60, 120, 255)
 
@@ -32,7 +32,7 @@ def run_episode(out_dir: Path, seed: int = 0, noise: str = "nominal", roll_speed
     out_dir = Path(out_dir)
     frames_dir = out_dir / "frames"
     frames_dir.mkdir(parents=True, exist_ok=True)
-    env = NaoKickEnv(noise=noise, ball_obs="vision", episode_duration_s=duration_s)
+    env = NaoKickEnv(noise=noise, ball_obs="vision", max_episode_s=duration_s)
     observer = env.ball_observer
     assert isinstance(observer, VisionObserver)
     env.reset(seed=seed)

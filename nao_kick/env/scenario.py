@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nao_kick.robot import nao_v5 as nao
+
 KICK_FEET = ("left", "right")
 
 
@@ -33,8 +35,8 @@ class KickTask:
 class KickScenario:
     """The distribution episodes are drawn from (defaults: the ``standard`` protocol's ranges)."""
 
-    kick_spot_x: float = 0.27  # [m]
-    kick_spot_y: float = 0.055  # [m] left foot; mirrored for the right
+    kick_spot_x: float = nao.KICK_SPOT[0]  # [m]
+    kick_spot_y: float = nao.KICK_SPOT[1]  # [m] left foot; mirrored for the right
     offset_x: tuple[float, float] = (-0.10, 0.04)  # [m] B-Human's in-walk kick tolerance
     offset_y: tuple[float, float] = (-0.04, 0.04)  # [m]
     direction_deg: tuple[float, float] = (-30.0, 30.0)

@@ -1,6 +1,19 @@
-"""Domain randomization, a switch separate from sensor noise: drawn once per episode at reset.
+"""Domain randomization, a switch separate from sensor noise: drawn once per episode at reset (NaoKick-v1's
+default: the simulated robot is never the controllers' model).
 
-Every draw starts from the nominal model, so episodes never accumulate changes.
+Every draw starts from the nominal model, so episodes never accumulate changes. The ranges and why (a fleet of
+NAOs differs at least this much; none is narrower than the first release's):
+
+- link masses ×0.9…1.1 per link (inertias scale with them): Aldebaran's masses are CAD values; robots carry
+  different batteries, covers, cables and screws, and wear; SPL teams re-weigh and re-calibrate per robot;
+- link CoMs ±5 mm per link and axis: CAD CoMs of parts whose masses differ by 10 % shift by millimetres;
+- sliding friction of floor, feet and ball ×0.7…1.3: SPL carpets differ between venues and wear, soles age;
+- servo position gain and damping ×0.8…1.2 per servo: the DCM's gains are not public (FACTS §6), and motors,
+  gearboxes and their temperature differ per joint;
+- command latency +0…1 control cycle: DCM/LoLA timing jitter and a loaded CPU (the V6's 36 ms round trip is
+  a measured typical value, not a constant);
+- ball mass 40…48 g: the SPL ball's tolerance;
+- light ×0.75…1.25, carpet tint ±0.08, ball white ×0.85…1: venue lighting and ball batches (vision only).
 """
 
 from __future__ import annotations
@@ -10,8 +23,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from nao_kick_env.robot import mjcf
-from nao_kick_env.sim.simulator import NaoSim
+from nao_kick.env import mjcf
+from nao_kick.env.sim.simulator import NaoSim
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Offscreen rendering with fast visual settings (no multisampling, no shadows, no reflections, coarse
 tessellation).
 
-Headless by default: ``nao_kick_env`` sets ``MUJOCO_GL=egl`` unless it is already set (it must be set
+Headless by default: ``nao_kick.env`` sets ``MUJOCO_GL=egl`` unless it is already set (it must be set
 before ``mujoco`` is first imported).
 """
 
@@ -20,11 +20,11 @@ def make_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Rend
     try:
         renderer = mujoco.Renderer(model, height, width)
     except Exception as exc:  # the GL backends raise a variety of types
-        import nao_kick_env
+        import nao_kick.env
 
         backend = os.environ.get("MUJOCO_GL", "(unset)")
-        hint = (" mujoco was imported before nao_kick_env, so MUJOCO_GL=egl came too late: import nao_kick_env "
-                "first or export MUJOCO_GL=egl." if nao_kick_env.MUJOCO_IMPORTED_BEFORE_GL_SETUP else "")
+        hint = (" mujoco was imported before nao_kick.env, so MUJOCO_GL=egl came too late: import nao_kick.env "
+                "first or export MUJOCO_GL=egl." if nao_kick.env.MUJOCO_IMPORTED_BEFORE_GL_SETUP else "")
         raise RuntimeError(
             f"no OpenGL backend for offscreen rendering (MUJOCO_GL={backend}): {exc}.{hint} Headless machines "
             "need EGL (Debian: libegl1 libegl-mesa0 libgl1-mesa-dri) with MUJOCO_GL=egl, or OSMesa (libosmesa6) "

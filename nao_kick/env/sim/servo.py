@@ -17,8 +17,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from nao_kick_env.robot import nao_v5 as nao
-from nao_kick_env.robot.lola import LOLA_JOINTS
+from nao_kick.robot import nao_v5 as nao
+from nao_kick.robot.lola import LOLA_JOINTS
 
 # Where MuJoCo's dcmotor keeps its controller gains in ``actuator_gainprm`` (checked by tests/test_servo.py).
 GAINPRM_KP = 4

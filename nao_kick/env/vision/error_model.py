@@ -16,11 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
-from nao_kick_env.jsonio import write_json_atomic
+from nao_kick.jsonio import write_json_atomic
 
 DISTANCE_EDGES = (0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0)  # [m]
 BEARING_EDGES_DEG = (-25.0, -12.5, 0.0, 12.5, 25.0)
 MIN_SAMPLES_PER_BIN = 5
+# The measurements are taken with the head straight, which sees no ball nearer than ≈ 0.2 m or further than
+# 25° to the side; the controllers turn the head to the ball, which centres it in the image. ``sample`` gives a
+# ball down to this distance [m] or beyond ±25° the statistics of the nearest measured bin.
+NEAR_DISTANCE = 0.1
 
 
 @dataclass
@@ -98,9 +102,12 @@ class VisionErrorModel:
         return cls(bin_statistics(measurements), meta)
 
     def sample(self, truth_xy: np.ndarray, rng: np.random.Generator) -> np.ndarray | None:
-        """A measured ball position [m] for the true one, or ``None`` (dropout or outside the model)."""
+        """A measured ball position [m] for the true one, or ``None`` (dropout, nearer than ``NEAR_DISTANCE``
+        or beyond the measured distances)."""
         distance = math.hypot(truth_xy[0], truth_xy[1])
-        key = bin_index(distance, math.degrees(math.atan2(truth_xy[1], truth_xy[0])))
+        bearing = min(max(math.degrees(math.atan2(truth_xy[1], truth_xy[0])), BEARING_EDGES_DEG[0]),
+                      BEARING_EDGES_DEG[-1] - 1e-9)
+        key = bin_index(max(distance, DISTANCE_EDGES[0]) if distance >= NEAR_DISTANCE else distance, bearing)
         stats = self.bins.get(key) if key is not None else None
         if stats is None or rng.random() < stats.dropout:
             return None
@@ -130,4 +137,4 @@ class VisionErrorModel:
 
 
 def default_model_path() -> Path:
-    return Path(str(resources.files("models") / "vision" / "vision_model.json"))
+    return Path(str(resources.files("nao_kick.models") / "vision" / "vision_model.json"))

@@ -1,7 +1,7 @@
 """The stepping loop: one control cycle of NAO servos over MuJoCo physics, with command latency.
 
 ``NaoSim`` owns the ``MjModel``/``MjData`` pair and knows the model's names. It does not add sensor noise
-(``nao_kick_env.sensors``) or compute rewards (the env): it is the robot's body.
+(``nao_kick.env.sensors``) or compute rewards (the env): it is the robot's body.
 """
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from nao_kick_env.robot import mjcf
-from nao_kick_env.robot import nao_v5 as nao
-from nao_kick_env.robot.assets import load_mj_model
-from nao_kick_env.robot.lola import LOLA_FSRS, LOLA_JOINTS, NUM_LOLA_JOINTS
-from nao_kick_env.sim.servo import ServoBank
-from nao_kick_env.sim.timing import Timing
+from nao_kick.env import mjcf
+from nao_kick.env.assets import load_mj_model
+from nao_kick.env.sim.servo import ServoBank
+from nao_kick.robot import nao_v5 as nao
+from nao_kick.robot.lola import LOLA_FSRS, LOLA_JOINTS, NUM_LOLA_JOINTS
+from nao_kick.robot.timing import Timing
 
 SETTLE_S = 0.1  # [s] the keyframe's feet touch the floor without load: let contacts take the weight
 RAW_SENSOR_SIZE = NUM_LOLA_JOINTS + 3 + 3 + 4 + 8
@@ -52,6 +52,7 @@ class NaoSim:
         self.home_key = m.key("home").id
         sensor = {m.sensor(i).name: (m.sensor_adr[i], m.sensor_dim[i]) for i in range(m.nsensor)}
         self._adr_joint = sensor[f"pos_{LOLA_JOINTS[0]}"][0]
+        self._adr_fsr = sensor[LOLA_FSRS[0]][0]
         expected = [f"pos_{n}" for n in LOLA_JOINTS] + ["gyro", "accelerometer", "orientation", *LOLA_FSRS]
         if [m.sensor(i).name for i in range(len(expected))] != expected:
             raise ValueError("model sensors are not in the layout raw_sensors() assumes")
@@ -149,6 +150,11 @@ class NaoSim:
         [rad/s] (3), accelerometer (proper acceleration, +g upright) [m/s²] (3), IMU orientation quaternion
         w, x, y, z (4), FSR quadrant normal forces in LoLA order [N] (8)."""
         return self.data.sensordata[self._adr_joint:self._adr_joint + RAW_SENSOR_SIZE].copy()
+
+    def sole_loads(self) -> tuple[float, float]:
+        """The true normal forces [N] on the left and right sole (the sums of their FSR quadrants)."""
+        fsr = self.data.sensordata[self._adr_fsr:self._adr_fsr + 8]
+        return float(fsr[:4].sum()), float(fsr[4:].sum())
 
     # ----------------------------------------------------------------- step
     def step(self, q_target: np.ndarray, stiffness: np.ndarray, watch_ball: bool = True) -> CycleResult:

@@ -1,4 +1,4 @@
-"""``NaoKick-v0``: a NAO standing in front of the SPL ball, commanded to kick it a given direction and distance."""
+"""``NaoKick-v1``: a NAO standing in front of the SPL ball, commanded to kick it a given direction and distance."""
 
 from __future__ import annotations
 
@@ -13,31 +13,44 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from nao_kick_env.action import action_to_stiffness, action_to_targets
-from nao_kick_env.ball import rest_position
-from nao_kick_env.kick_metrics import KickTracker
-from nao_kick_env.randomization import DomainRandomization, Randomizer
-from nao_kick_env.robot import mjcf
-from nao_kick_env.robot.lola import NUM_LOLA_JOINTS
-from nao_kick_env.scenario import KickScenario, KickTask
-from nao_kick_env.sensors.noise import noise_level
-from nao_kick_env.sensors.sensors import SensorModel, SensorReading
-from nao_kick_env.sim.simulator import NaoSim
-from nao_kick_env.sim.timing import timing_preset
-from nao_kick_env.vision.observers import BALL_OBS_MODES, RobotFrame, VisionConfig, make_ball_observer
-from nao_kick_env.vision.tracker import BallEstimate
+from nao_kick.env import mjcf
+from nao_kick.env.ball import BallRollout, rest_position
+from nao_kick.env.kick_metrics import KickTracker, tilt_deg
+from nao_kick.env.randomization import DomainRandomization, Randomizer
+from nao_kick.env.scenario import KickScenario, KickTask
+from nao_kick.env.sensors.noise import noise_level
+from nao_kick.env.sensors.sensors import GRAVITY, SensorModel, SensorReading
+from nao_kick.env.sim.simulator import NaoSim
+from nao_kick.env.vision.observers import BALL_OBS_MODES, RobotFrame, VisionConfig, make_ball_observer
+from nao_kick.env.vision.tracker import BallEstimate
+from nao_kick.robot.action import action_to_stiffness, action_to_targets
+from nao_kick.robot.lola import NUM_LOLA_JOINTS
+from nao_kick.robot.spec import RobotSpec
+from nao_kick.robot.timing import timing_preset
 
-# In the order the terms are computed in ``step`` (their info keys are derived from it).
+# In the order the terms are computed in ``step`` (their info keys are derived from it). ``fall`` outweighs
+# everything a kick can earn (progress ≤ its weight, approach ≤ its weight × the toe's first distance to the
+# ball, ≈ 0.1–0.3 m), so a kick that ends in a fall returns less than standing still (0); ``alive`` is 0: a
+# positive one would pay for never finishing the kick (a finished kick ends the episode).
 DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {
-    "alive": 0.05, "approach": 2.0, "progress": 10.0, "action_rate": 0.05, "fall": 5.0, "extra_touch": 2.0,
+    "alive": 0.0, "approach": 2.0, "progress": 10.0, "action_rate": 0.05, "fall": 20.0, "extra_touch": 2.0,
     "success": 10.0,
 }
+EPISODE_CAP_S = 8.0  # [s] the longest episode (a kick with a support step is over by ≈ 3.7 s)
+STILL_S = 1.0  # [s] an episode ends after the kick once the robot has stood still this long
+STILL_LINEAR_SPEED = 0.1  # [m/s] "still": the torso slower than this …
+STILL_ANGULAR_SPEED = 0.5  # [rad/s] … turning slower than this, and both feet loaded
+FOOT_LOADED_KG = 0.5  # [kg] a sole carrying more than this (true load, not the FSR reading) is down …
+FOOT_UNLOADED_KG = 0.2  # [kg] … and one carrying less is up (hysteresis between the two)
 _HAS_DISPLAY = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 # The toe: the front edge of the sole, this far ahead of the sole frame along its x axis [m].
 _TOE_DISTANCE = 0.11
 # Closer than this [m], a toe could touch the ball within one control cycle (feet move < 5 m/s; the
 # nearest robot geom to the ball is always within this of a toe or the ball is out of reach).
 _BALL_WATCH_DISTANCE = 0.5
+# The independent random streams an episode's seed is split into (numpy SeedSequence.spawn, in this order):
+# the same seed gives the same task whatever noise, randomization or vision are switched on.
+SEED_STREAMS = ("task", "randomization", "sensors", "vision")
 
 
 def _observation_layout(n_action: int) -> dict[str, tuple[int, int]]:
@@ -57,9 +70,10 @@ class NaoKickEnv(gym.Env, EzPickle):
 
     ## Action Space
     ``Box(-1, 1, (25,), float32)``: joint position targets in LoLA joint order, mapped piecewise-linearly so
-    that 0 is the ``home`` posture and ±1 the joint limits (``nao_kick_env.action``). With
+    that 0 is the ``home`` posture and ±1 the joint limits (``nao_kick.robot.action``). With
     ``control_stiffness=True`` the action has 50 entries; entries 25–49 are stiffness, [−1, 1] → [0, 1].
-    Out-of-range values are clipped to [−1, 1]; NaN/inf or a wrong shape raise ``ValueError``.
+    The action is copied on entry; out-of-range values are clipped to [−1, 1]; NaN/inf or a wrong shape raise
+    ``ValueError``.
 
     ## Observation Space
     ``Box(-inf, inf, float32)`` of what the robot senses (``observation_structure`` gives the slices):
@@ -79,49 +93,69 @@ class NaoKickEnv(gym.Env, EzPickle):
     | command | 3 | 1, 1, m | cos and sin of the target direction (robot frame), target distance |
     | time | 1 | s | time since the kick command (episode start) |
 
-    The robot frame is fixed per episode: the torso's ground projection and heading at reset.
+    The robot frame is fixed per episode: the torso's ground projection and heading at reset. A controller
+    is built from ``robot_spec`` (the layout, control period, delays, action map, joint order and model
+    identity) and needs nothing else.
 
     ## Rewards
     Each term is in ``info`` as ``reward_<name>``; weights ``w`` are the ``reward_weights`` argument:
 
-    - ``alive`` = w·1 each step;
-    - ``approach`` = w·(d_{t−1} − d_t) before the first touch, d = distance [m] from the nearer toe to the ball;
-    - ``progress`` = w·(e_{t−1} − e_t)/D, e = distance [m] from the ball's predicted rest point (rolling model)
-      to the target, D the target distance;
+    - ``alive`` = w·1 each step (w = 0 by default);
+    - ``approach`` = w·(d_{t−1} − d_t) until the first touch, d = distance [m] from the nearer toe to the ball;
+    - ``progress`` = w·(e_{t−1} − e_t)/D, e = distance [m] from the ball's rest point to the target, D the
+      target distance: the rolling model's prediction during the episode, the simulated rest point at its last
+      step, so the terms add up to w·(1 − e_end/D) ≤ w;
     - ``action_rate`` = −w·mean((a_t − a_{t−1})²);
     - ``fall`` = −w once when the robot falls; ``extra_touch`` = −w for every touch after the first;
     - ``success`` = +w at the last step of an episode whose kick succeeded (``info["is_success"]``).
 
+    With the default weights standing still returns 0, a successful kick ≥ 17 less its action-rate cost, and
+    a kick that ends in a fall less than 0 however far the ball went.
+
     ## Starting State
     The ``home`` keyframe (standing, knees bent) at the field position (−2, 0) facing +x, the ball at the
     nominal kick spot of a random foot plus a uniform offset, target direction and distance uniform
-    (``KickScenario``: x −100…+40 mm, y ±40 mm, ±30°, 1–4 m).
+    (``KickScenario``: x −100…+40 mm, y ±40 mm, ±30°, 1–4 m). The robot is randomized (``randomize``) first.
 
     ## Episode End
-    Terminates when the robot falls (torso below ``fall_height`` or tilted beyond ``fall_tilt_deg``) or the
-    physics fails (``info["physics_error"]`` holds the reason). Truncates after ``episode_duration_s``.
-    Kick metrics (``is_success``, ``direction_error_deg``, ``direction_offset_deg`` (signed, + = left of the
-    target direction), ``ball_speed_mps``, ``ball_travel_m``,
-    ``rest_distance_to_target_m``, ``fell``, ``time_to_contact_s``, ``ball_contacts``) are in ``info`` at every
-    step; the rest point is extrapolated with the rolling model.
+    Terminates when the robot falls (torso below ``fall_height`` or tilted beyond ``fall_tilt_deg``), when the
+    physics fails (``info["physics_error"]``), or when the kick is over: the ball has been touched and the
+    robot has since stood still for ``still_s`` (torso slower than 0.05 m/s and 0.25 rad/s, both feet loaded,
+    no foot put down) after its last foot placement. Truncates at ``max_episode_s``. At the last step the
+    ball's roll is simulated to its end (the ball alone, ``BallRollout``) and the metrics use that rest point.
+    Kick metrics are in ``info`` at every step (``nao_kick.env.kick_metrics``: ``is_success``,
+    ``direction_error_deg``, ``direction_offset_deg`` (+ = left of the target), ``ball_speed_mps``,
+    ``ball_travel_m``, ``rest_distance_to_target_m``, ``fell``, ``time_to_contact_s``, ``ball_contacts``,
+    ``ball_touched``, ``ball_moved``, ``peak_tilt_deg``, ``final_tilt_deg``), always numbers (NaN where
+    undefined); ``rest_simulated`` says whether the rest point is the simulated one.
 
     ## Arguments
     - ``timing``: ``"v5"`` (100 Hz, a command shows in the measurements after 2 cycles = 20 ms) or ``"v6"``
       (83.3 Hz, 3 cycles ≈ 36 ms) or a ``Timing``.
-    - ``noise``: ``"none"``, ``"nominal"``, ``"harsh"`` (``nao_kick_env.sensors.noise``) or a ``NoiseLevel``.
-    - ``randomize``: ``False``, ``True`` (default ranges) or a ``DomainRandomization``.
-    - ``ball_obs``: ``"oracle"`` (ground truth), ``"vision"`` (rendered cameras → OpenCV → projection →
-      tracker) or ``"vision_model"`` (the fitted error model of ``vision``, fast); ``vision``: a
-      ``VisionConfig`` (resolutions, frame rate, latency).
+    - ``noise``: ``"none"``, ``"nominal"``, ``"harsh"`` (``nao_kick.env.sensors.noise``) or a ``NoiseLevel``.
+    - ``randomize``: ``True`` (the default ranges of ``DomainRandomization``), ``False`` (the nominal robot,
+      which is the controllers' model) or a ``DomainRandomization``.
+    - ``ball_obs``: ``"vision"`` (rendered cameras → OpenCV → projection → tracker), ``"vision_model"`` (the
+      fitted error model of ``vision``, fast, for training) or ``"oracle"`` (ground truth, for debugging and
+      upper bounds); ``vision``: a ``VisionConfig`` (resolutions, frame rate, latency).
     - ``control_stiffness``: add 25 stiffness entries to the action.
-    - ``episode_duration_s``: time limit [s]. ``scenario``: a ``KickScenario``.
+    - ``max_episode_s`` [s]: the cap; ``still_s`` [s]: the standing time that ends a kick. ``scenario``: a
+      ``KickScenario``.
     - ``reward_weights``: overrides of ``DEFAULT_REWARD_WEIGHTS`` by name.
     - ``fall_height`` [m], ``fall_tilt_deg`` [deg]: fall detection.
     - ``render_mode``: ``"rgb_array"`` or ``"human"`` (a viewer window; only where a display exists);
       ``render_width``/``render_height`` [px].
 
+    ``reset(seed=s)`` splits the seed into independent streams (``SEED_STREAMS``): task, randomization,
+    sensor noise and vision; ``options={"task": KickTask(...)}`` sets the task instead of drawing it.
+
     ## Version History
-    - v0: first version.
+    - v1: episodes last until the robot has stood still 1 s after the kick (cap 8 s) and the ball's rest
+      point is simulated; the success rule adds the torso's peak (≤ 25°) and final (≤ 10°) tilt; the robot is
+      randomized and the ball seen through the cameras by default; seeds split into independent streams;
+      rewards: alive 0, fall 20; metrics are NaN (not None) where undefined; the controllers' ``robot_spec``.
+    - v0: first version (3 s episodes, the rest point extrapolated, the nominal robot and the true ball by
+      default). Removed: its figures counted kicks whose robot fell after the episode.
     """
 
     # "human" opens MuJoCo's viewer window, so it is offered only where a display exists.
@@ -132,10 +166,11 @@ class NaoKickEnv(gym.Env, EzPickle):
         self,
         timing: Any = "v5",
         noise: Any = "nominal",
-        randomize: bool | DomainRandomization = False,
-        ball_obs: str = "oracle",
+        randomize: bool | DomainRandomization = True,
+        ball_obs: str = "vision",
         control_stiffness: bool = False,
-        episode_duration_s: float = 3.0,
+        max_episode_s: float = EPISODE_CAP_S,
+        still_s: float = STILL_S,
         scenario: KickScenario | None = None,
         reward_weights: Mapping[str, float] | None = None,
         fall_height: float = 0.2,
@@ -145,15 +180,15 @@ class NaoKickEnv(gym.Env, EzPickle):
         render_height: int = 240,
         vision: VisionConfig | None = None,
     ) -> None:
-        EzPickle.__init__(self, timing, noise, randomize, ball_obs, control_stiffness, episode_duration_s,
+        EzPickle.__init__(self, timing, noise, randomize, ball_obs, control_stiffness, max_episode_s, still_s,
                           scenario, reward_weights, fall_height, fall_tilt_deg, render_mode, render_width,
                           render_height, vision)
         self.timing = timing_preset(timing)
         self.noise = noise_level(noise)
         if ball_obs not in BALL_OBS_MODES:
             raise ValueError(f"ball_obs must be one of {BALL_OBS_MODES}, got {ball_obs!r}")
-        if not episode_duration_s > 0:
-            raise ValueError(f"episode_duration_s must be positive, got {episode_duration_s!r}")
+        if not max_episode_s > 0 or not still_s >= 0:
+            raise ValueError(f"max_episode_s must be positive and still_s ≥ 0, got {max_episode_s!r}, {still_s!r}")
         if scenario is not None and not isinstance(scenario, KickScenario):
             raise ValueError(f"scenario must be a KickScenario or None, got {type(scenario).__name__}")
         weights = dict(DEFAULT_REWARD_WEIGHTS)
@@ -182,6 +217,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         self.ball_obs = ball_obs
         self.control_stiffness = bool(control_stiffness)
         self.scenario = scenario or KickScenario()
+        self.randomization = randomize or None
         self.reward_weights = weights
         self._reward_keys = tuple(f"reward_{k}" for k in DEFAULT_REWARD_WEIGHTS)
         self.fall_height = float(fall_height)
@@ -194,8 +230,10 @@ class NaoKickEnv(gym.Env, EzPickle):
         self.sensors = SensorModel(self.noise, self.timing.sensor_delay)
         self.randomizer = Randomizer(self.sim, randomize) if randomize else None
         self.ball_observer = make_ball_observer(ball_obs, self.sim.model, vision)
+        self.ball_rollout = BallRollout(self.sim.model)
         self.dt = self.timing.control_dt
-        self.max_steps = round(episode_duration_s / self.dt)
+        self.max_episode_s, self.still_s = float(max_episode_s), float(still_s)
+        self.max_steps = round(max_episode_s / self.dt)
 
         n_action = NUM_LOLA_JOINTS * (2 if self.control_stiffness else 1)
         self.action_space = spaces.Box(-1.0, 1.0, (n_action,), np.float32)
@@ -209,17 +247,34 @@ class NaoKickEnv(gym.Env, EzPickle):
         self._render_camera = mujoco.MjvCamera()
         self.task: KickTask | None = None
 
+    @property
+    def robot_spec(self) -> RobotSpec:
+        """What a controller is built from (``nao_kick.controllers.make_controller(name, env.robot_spec)``)."""
+        return RobotSpec(self.observation_structure, self.dt, self.timing.command_delay, self.timing.sensor_delay,
+                         self.timing.name, self.control_stiffness)
+
+    def config(self) -> dict[str, Any]:
+        """The env's whole configuration as plain values (evaluation records carry it)."""
+        import dataclasses
+
+        return {"id": "NaoKick-v1", "timing": dataclasses.asdict(self.timing), "noise": dataclasses.asdict(self.noise),
+                "randomize": dataclasses.asdict(self.randomization) if self.randomization else None,
+                "ball_obs": self.ball_obs, "control_stiffness": self.control_stiffness,
+                "max_episode_s": self.max_episode_s, "still_s": self.still_s,
+                "scenario": dataclasses.asdict(self.scenario), "reward_weights": dict(self.reward_weights),
+                "fall_height": self.fall_height, "fall_tilt_deg": math.degrees(math.acos(self.fall_cos_tilt))}
+
     # ------------------------------------------------------------------ API
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
-        rng = self.np_random
-        extra_delay = self.randomizer.apply(rng) if self.randomizer else 0
+        streams = dict(zip(SEED_STREAMS, np.random.SeedSequence(int(self.np_random.integers(2**63))).spawn(
+            len(SEED_STREAMS)), strict=True))
+        rng = {name: np.random.default_rng(stream) for name, stream in streams.items()}
+        extra_delay = self.randomizer.apply(rng["randomization"]) if self.randomizer else 0
         self.sim.reset(extra_command_delay=extra_delay)
         x0, y0 = mjcf.KICK_SCENE_ROBOT_XY
         self.sim.place_robot(x0, y0, 0.0)
-        self.task = self.scenario.sample(rng)
-        if options and "task" in options:
-            self.task = options["task"]
+        self.task = options["task"] if options and "task" in options else self.scenario.sample(rng["task"])
         torso = self.sim.torso_position()
         rot = self.sim.torso_rotation()
         yaw = float(np.arctan2(rot[1, 0], rot[0, 0]))
@@ -229,21 +284,22 @@ class NaoKickEnv(gym.Env, EzPickle):
         self.sim.place_ball(self._robot_origin + self._robot_rot @ self.task.ball_xy)
         self._command = (math.cos(self.task.direction), math.sin(self.task.direction), self.task.distance)
 
-        sensor_rng = np.random.default_rng(rng.integers(2**63))
-        reading = self.sensors.reset(sensor_rng, self.sim)
-        self.ball_observer.reset(self.sim, reading, RobotFrame(self._robot_origin, self._robot_rot),
-                                 np.random.default_rng(rng.integers(2**63)))
+        reading = self.sensors.reset(rng["sensors"], self.sim)
+        self.ball_observer.reset(self.sim, reading, RobotFrame(self._robot_origin, self._robot_rot), rng["vision"])
         self._last_encoder = reading.position
         self._prev_action = np.zeros(self.action_space.shape, np.float64)
         self._step_count = 0
         self._fell = False
+        self._feet_down = [True, True]
+        self._still_since = 0.0  # [s] since when the robot stands still with both feet down
         ball_p, ball_v = self.sim.ball_xy_and_velocity()
         self.tracker = KickTracker(self.task, self._robot_rot, ball_p)
+        self.tracker.update(0.0, False, ball_v, tilt_deg(rot))
         self._toe_distance = self._nearest_toe_distance(ball_p)
-        rest = rest_position(ball_p, ball_v)
-        self._target_error = self.tracker.rest_to_target(rest)
+        self._target_error = self.tracker.rest_to_target(rest_position(ball_p, ball_v))
         obs = self._observation(reading, self.ball_observer.observe(reading), np.zeros(NUM_LOLA_JOINTS))
-        info = {"task": self.task, **self.tracker.metrics(rest, False)}
+        info = {"task": self.task, **self.tracker.metrics(ball_p, False), "rest_simulated": False,
+                "physics_error": False}
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -251,13 +307,13 @@ class NaoKickEnv(gym.Env, EzPickle):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         if self.task is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64)
+        a = np.array(action, dtype=np.float64)  # a copy: the caller may change or reuse its array
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
         if not (a.min() >= -1.0 and a.max() <= 1.0):  # also catches NaN; in range, it costs two reductions
             if not np.isfinite(a).all():
                 raise ValueError(f"action contains NaN or inf at indices {np.flatnonzero(~np.isfinite(a)).tolist()}")
-            a = np.minimum(np.maximum(a, -1.0), 1.0)
+            np.clip(a, -1.0, 1.0, out=a)
         n = NUM_LOLA_JOINTS
         stiffness = action_to_stiffness(a[n:]) if self.control_stiffness else self._full_stiffness
         # Contacts are watched at every physics step only while a toe can reach the ball within one cycle.
@@ -265,14 +321,16 @@ class NaoKickEnv(gym.Env, EzPickle):
         result = self.sim.step(action_to_targets(a[:n]), stiffness, watch_ball)
         self._step_count += 1
         if result.physics_error is not None:
-            info = {"physics_error": result.physics_error, "task": self.task}
+            info = {"physics_error": True, "physics_error_message": result.physics_error, "task": self.task}
             return self._obs.copy(), 0.0, True, False, info  # the last valid observation
 
         reading = self.sensors.read(self.sim)
         ball_p, ball_v = self.sim.ball_xy_and_velocity()
-        new_touch = self.tracker.update(self.sim.time, result.ball_touched, ball_v)
+        t = self.sim.time
+        new_touch = self.tracker.update(t, result.ball_touched, ball_v, tilt_deg(self.sim.torso_rotation()))
         fell_now = not self._fell and self._has_fallen()
         self._fell = self._fell or fell_now
+        kick_over = self.tracker.contacts > 0 and self._stood_still(t)
 
         w = self.reward_weights
         terms = {"alive": w["alive"]}
@@ -280,7 +338,11 @@ class NaoKickEnv(gym.Env, EzPickle):
         before_touch = self.tracker.contacts == 0 or (new_touch and self.tracker.contacts == 1)
         terms["approach"] = w["approach"] * (self._toe_distance - toe_distance) if before_touch else 0.0
         self._toe_distance = toe_distance
-        rest = rest_position(ball_p, ball_v)
+
+        terminated = self._fell or kick_over
+        truncated = not terminated and self._step_count >= self.max_steps
+        end = terminated or truncated
+        rest = self.ball_rollout.rest_point(self.sim.model, self.sim.data) if end else rest_position(ball_p, ball_v)
         target_error = self.tracker.rest_to_target(rest)
         terms["progress"] = w["progress"] * (self._target_error - target_error) / self.task.distance
         self._target_error = target_error
@@ -288,11 +350,8 @@ class NaoKickEnv(gym.Env, EzPickle):
         terms["action_rate"] = -w["action_rate"] * float(da @ da) / da.size
         terms["fall"] = -w["fall"] if fell_now else 0.0
         terms["extra_touch"] = -w["extra_touch"] if new_touch and self.tracker.contacts > 1 else 0.0
-
-        terminated = self._fell
-        truncated = not terminated and self._step_count >= self.max_steps
         metrics = self.tracker.metrics(rest, self._fell)
-        terms["success"] = w["success"] if (terminated or truncated) and metrics["is_success"] else 0.0
+        terms["success"] = w["success"] if end and metrics["is_success"] else 0.0
         reward = float(sum(terms.values()))
 
         velocity = (reading.position - self._last_encoder) / self.dt
@@ -301,6 +360,8 @@ class NaoKickEnv(gym.Env, EzPickle):
         obs = self._observation(reading, self.ball_observer.observe(reading), velocity)
         info = dict(zip(self._reward_keys, terms.values(), strict=True))
         info.update(metrics)
+        info["rest_simulated"] = end
+        info["physics_error"] = False
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
@@ -314,7 +375,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         if self.render_mode == "human":
             return self._render_human()
         if self._renderer is None:
-            from nao_kick_env.rendering import make_renderer
+            from nao_kick.env.rendering import make_renderer
 
             self._renderer = make_renderer(self.sim.model, *self.render_size)
         cam = self._render_camera
@@ -350,6 +411,23 @@ class NaoKickEnv(gym.Env, EzPickle):
             toe_y = pos[site, 1] + _TOE_DISTANCE * mat[site, 3]
             best = min(best, math.hypot(toe_x - bx, toe_y - by))
         return best
+
+    def _stood_still(self, t: float) -> bool:
+        """Whether the robot has stood still for ``still_s`` (both feet down, none put down, the torso still)."""
+        still = True
+        for k, force in enumerate(self.sim.sole_loads()):
+            foot_load = force / GRAVITY  # [kg] the sole's true load
+            if self._feet_down[k] and foot_load < FOOT_UNLOADED_KG:
+                self._feet_down[k] = False
+            elif not self._feet_down[k] and foot_load > FOOT_LOADED_KG:
+                self._feet_down[k] = True  # a foot placement
+                still = False
+        qvel = self.sim.data.qvel
+        still = still and all(self._feet_down) and math.hypot(qvel[0], qvel[1], qvel[2]) < STILL_LINEAR_SPEED \
+            and math.hypot(qvel[3], qvel[4], qvel[5]) < STILL_ANGULAR_SPEED
+        if not still:
+            self._still_since = t
+        return t - self._still_since >= self.still_s - 1e-9
 
     def _has_fallen(self) -> bool:
         data = self.sim.data

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from nao_kick_env.rendering import make_renderer
-from nao_kick_env.robot import nao_v5 as nao
+from nao_kick.env.rendering import make_renderer
+from nao_kick.robot import nao_v5 as nao
 
 
 @dataclass(frozen=True)

@@ -15,13 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nao_kick_env.sensors.sensors import SensorReading
-from nao_kick_env.sim.simulator import NaoSim
-from nao_kick_env.vision.camera import CameraRig, CameraSpec, default_cameras
-from nao_kick_env.vision.detector import BallDetector
-from nao_kick_env.vision.error_model import VisionErrorModel
-from nao_kick_env.vision.projection import CameraPoseEstimator, ball_on_ground, expected_radius_px
-from nao_kick_env.vision.tracker import BallEstimate, BallTracker
+from nao_kick.env.sensors.sensors import SensorReading
+from nao_kick.env.sim.simulator import NaoSim
+from nao_kick.env.vision.camera import CameraRig, CameraSpec, default_cameras
+from nao_kick.env.vision.detector import BallDetector
+from nao_kick.env.vision.error_model import VisionErrorModel
+from nao_kick.env.vision.projection import CameraPoseEstimator, ball_on_ground, expected_radius_px
+from nao_kick.env.vision.tracker import BallEstimate, BallTracker
 
 BALL_OBS_MODES = ("oracle", "vision", "vision_model")
 

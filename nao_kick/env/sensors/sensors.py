@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nao_kick_env.robot.lola import NUM_LOLA_JOINTS
-from nao_kick_env.sensors.noise import NoiseLevel
-from nao_kick_env.sim.simulator import NaoSim
+from nao_kick.env.sensors.noise import NoiseLevel
+from nao_kick.env.sim.simulator import NaoSim
+from nao_kick.robot.lola import NUM_LOLA_JOINTS
 
 ENCODER_BITS = 12
 ENCODER_RESOLUTION = 2.0 * np.pi / 2**ENCODER_BITS  # [rad] one count
