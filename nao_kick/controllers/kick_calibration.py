@@ -1,0 +1,102 @@
+"""Kick calibration: the strike speed that sends the ball a commanded distance, and the aim correction.
+
+How far the ball rolls for a planned strike speed depends on the whole machine — servo saturation on the
+torque–speed line, the kick foot's lag behind its reference, the foot–ball contact — which no closed form
+captures, so it is measured. ``nao_kick.calibration.kick`` kicks the ball straight ahead from both nominal
+spots, moved forward/back by each ball offset of a grid (how far the ball lies decides how much room the swing
+has), at each strike speed of a grid, on randomized robots with nominal noise (seeds no evaluation uses), and
+records the mean rest distance [m] and the signed direction offset [deg] (+ = left of the target).
+``KickCalibration.strike_speed(d, dx)`` inverts the rising part of each offset's curve (past its peak a faster
+plan only makes the foot lag more), below the first strike speed at which more than ``MAX_FALL_RATE`` of the
+calibration kicks fell, and interpolates between offsets; distances beyond the strongest kick get its strike
+speed. ``aim_offset_deg(foot)`` is the mean direction offset of a foot: the planner aims that much the other way.
+
+Stored per balance controller and timing preset in ``nao_kick/models/wbosc/kick_calibration_<balance>[_<timing>].json``
+(a timing without its own file uses the 100 Hz v5 one); ``nao-kick calibrate-kick [--timing v6]`` regenerates
+them (re-run it after changing the kick, the servo model or the ball).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from nao_kick.jsonio import write_json_atomic
+
+DEFAULT_SPEEDS = tuple(np.round(np.arange(0.4, 2.01, 0.1), 2))  # [m/s] strike speeds of the grid
+DEFAULT_BALL_OFFSETS = (-0.10, -0.05, 0.0, 0.04)  # [m] ball x offsets from the nominal spot (the scenario's range)
+CALIBRATION_DISTANCE = 2.0  # [m] the command given while calibrating (the strike speed overrides it)
+MIN_TRAVEL_FOR_AIM = 0.3  # [m] kicks shorter than this do not count towards the aim offset
+MAX_FALL_RATE = 0.3  # a strike speed at which more of the calibration kicks fell (2 of 6) is not planned, nor faster
+
+
+@dataclass
+class KickCalibration:
+    strike_speeds: list[float]  # [m/s], increasing
+    ball_offsets_x: list[float]  # [m] ball offsets from the nominal spot (robot x), increasing
+    rest_distances: list[list[float]]  # [m] per ball offset, per strike speed (mean of the two feet)
+    direction_offsets_deg: dict[str, float]  # per foot: mean signed direction offset [deg]
+    conditions: dict = field(default_factory=dict)  # what it was measured under (controller, timing, spots)
+    fall_rates: list[list[float]] | None = None  # per ball offset, per strike speed: the share of kicks that fell
+
+    def __post_init__(self) -> None:
+        shape = (len(self.ball_offsets_x), len(self.strike_speeds))
+        if np.shape(self.rest_distances) != shape or shape[1] < 2:
+            raise ValueError(f"rest_distances must be {shape} (offsets × ≥ 2 strike speeds)")
+        if self.fall_rates is not None and np.shape(self.fall_rates) != shape:
+            raise ValueError(f"fall_rates must be {shape} like rest_distances")
+        if np.any(np.diff(self.strike_speeds) <= 0) or np.any(np.diff(self.ball_offsets_x) <= 0):
+            raise ValueError("strike speeds and ball offsets must increase")
+
+    def _usable(self, k: int) -> int:
+        """How many of the strike speeds (from the slowest) offset ``k`` may use: those below the first at which
+        more than ``MAX_FALL_RATE`` of the calibration kicks fell."""
+        if self.fall_rates is None:
+            return len(self.strike_speeds)
+        falls = np.flatnonzero(np.asarray(self.fall_rates[k]) > MAX_FALL_RATE)
+        return max(int(falls[0]) if falls.size else len(self.strike_speeds), 1)
+
+    def _speed_for(self, k: int, distance: float) -> float:
+        """Invert offset ``k``'s curve on its rising part (and its speeds that never fell), made strictly
+        increasing in distance."""
+        speeds = np.asarray(self.strike_speeds)
+        row = np.asarray(self.rest_distances[k])[:self._usable(k)]
+        peak = int(np.argmax(row)) + 1
+        envelope = np.maximum.accumulate(row[:peak])
+        keep = np.concatenate(([True], np.diff(envelope) > 0))
+        return float(np.interp(distance, envelope[keep], speeds[:peak][keep]))
+
+    def max_distance(self, ball_offset_x: float = 0.0) -> float:
+        """The farthest measured rest distance [m] at a ball offset (interpolated between offsets)."""
+        peaks = [max(row[:self._usable(k)]) for k, row in enumerate(self.rest_distances)]
+        return float(np.interp(ball_offset_x, self.ball_offsets_x, peaks))
+
+    def strike_speed(self, distance: float, ball_offset_x: float = 0.0) -> float:
+        """Strike speed [m/s] for a rest distance [m], the ball ``ball_offset_x`` [m] ahead of the nominal spot."""
+        per_offset = [self._speed_for(k, distance) for k in range(len(self.rest_distances))]
+        return float(np.interp(ball_offset_x, self.ball_offsets_x, per_offset))
+
+    def aim_offset_deg(self, foot: str) -> float:
+        return float(self.direction_offsets_deg.get(foot, 0.0))
+
+    def save(self, path: Path) -> Path:
+        write_json_atomic(Path(path), asdict(self))
+        return Path(path)
+
+    @classmethod
+    def load(cls, path: Path) -> KickCalibration:
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"no kick calibration at {path}; run `nao-kick calibrate-kick`")
+        return cls(**json.loads(path.read_text()))
+
+
+def default_calibration_path(balance: str, timing: str = "v5") -> Path:
+    """The shipped calibration of the WBOSC kick with balance controller ``balance`` ("cmm" | "cp") at the
+    timing preset ``timing`` (v5: ``kick_calibration_<balance>.json``, else ``…_<balance>_<timing>.json``)."""
+    name = f"kick_calibration_{balance}.json" if timing == "v5" else f"kick_calibration_{balance}_{timing}.json"
+    return Path(str(resources.files("nao_kick.models") / "wbosc" / name))

@@ -1,0 +1,591 @@
+"""The WBOSC kick: state estimation → kick plan → prioritized tasks → torques → joint targets.
+
+Priorities (highest first): the support contact (a constraint, stabilized towards where the feet stand), balance,
+the torso upright, the kick-foot trajectory, the joint posture (whose head targets keep the ball in the bottom
+camera); ``balance_first=False`` puts the foot above balance. The kick starts at the ball's first sight; its
+plan's clock follows the feet the FSRs feel (it waits for a late touchdown, skips ahead after an early one).
+The strike speed and the aim come from the kick calibration. Where configured (``support_steps``) and the kick
+does not fit from where the robot stands, the support foot steps first (``support_step.py``; during the step the
+kick foot carries the robot). Registered as ``wbosc-cp`` and ``wbosc-cmm``. The controller is built from a
+``RobotSpec`` and sees observations only.
+
+Planning is Python on both backends; the compiled backend runs the rest of each cycle (estimate, plan clock,
+references, gaze, balance, tasks, solve, interface, action) in C++ (``kick_cycle.hpp``), this module's ``act``
+and ``_solve_at`` being its reference.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from nao_kick.controllers import compiled
+from nao_kick.controllers.balance import BALANCE_CONTROLLERS, CapturePointBalance
+from nao_kick.controllers.interfaces import BlackBoxInterface, IntegrationInterface, ServoGains
+from nao_kick.controllers.kick_calibration import KickCalibration, default_calibration_path
+from nao_kick.controllers.kick_planner import REPLAN_DISTANCE, KickPlan, KickTiming, choose_foot, smoothstep
+from nao_kick.controllers.registry import register_controller
+from nao_kick.controllers.support_step import StepTiming, SupportStep
+from nao_kick.controllers.tasks import FrameTask, OrientationTask, PostureTask, Task
+from nao_kick.controllers.wbosc import solve
+from nao_kick.robot import nao_v5 as nao
+from nao_kick.robot.action import HOME, LOWER, UPPER, targets_to_action
+from nao_kick.robot.dynamics import NaoDynamics
+from nao_kick.robot.estimation import StateEstimator
+from nao_kick.robot.lola import LOLA_JOINTS, NUM_LOLA_JOINTS
+from nao_kick.robot.spec import RobotSpec
+
+NOMINAL_SPOT_X = nao.KICK_SPOT[0]  # [m] the calibration's ball offsets are measured from here
+DIRECTION_SLACK_DEG = 8.0  # [deg] how far the kick may turn from the commanded direction to fit the feet
+DIRECTION_STEP_DEG = 2.0  # [deg] steps of that search
+SMALL_TURN_DEG = 4.0  # [deg] the most a kick after a support step turns from the commanded direction
+MAX_SUPPORT_STEP = 0.06  # [m] the longest support step a config may ask for (about a NAO walking step)
+FIT_TOLERANCE = 0.004  # [m] a kick fits if its feet come this much closer than FEET_GAP at most
+STRENGTH_MARGIN = 1.1  # a kick is planned from where the calibration's strongest kick goes this much farther
+# Kicks sent inwards (towards the support foot's side) by more than MAX_INWARD_DEG [deg], or by more than
+# CRAMPED_TURN_DEG for a ball nearer than CRAMPED_BALL_X [m] (x from the nominal spot, after any support step) or
+# wider than WIDE_BALL_Y [m] outboard of the kick foot's nominal spot,
+# fold the swing leg onto its joint limits (hip roll, knee, ankle roll) and fell in a fifth of the kicks: such
+# a kick is cramped; a support step is sought (when configured), else it is sent that far inwards, no farther
+# (a command of 30° inwards then misses by 10°)
+MAX_INWARD_DEG = 20.0
+CRAMPED_BALL_X = -0.07
+CRAMPED_TURN_DEG = 12.0
+WIDE_BALL_Y = 0.02
+STEP_COM_INWARD = 0.015  # [m] see _step_com_xy
+SWING_PHASES = ("swing", "strike", "wrap")  # the kick leg swings (balance's swing_free_axes, torso_swing_gains)
+SUPPORT_MARGIN = 0.015  # [m] the desired CoP stays this far inside the sole
+MAX_TORSO_LEAN = 0.5  # [rad] the most a config may ask the torso to lean before the strike
+WAITING_START = 1.0e4  # [s] the start of a kick planned before the ball was seen (it waits: re-planned at sight)
+LOOK_SPOT = (nao.KICK_SPOT[0] - 0.03, 0.0)  # [m] where the robot looks for the ball before it has seen it
+MAX_TOUCHDOWN_WAIT = 0.5  # [s] the longest the plan waits for a late foot to touch down
+CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
+
+
+@dataclass
+class CycleReferences:
+    """What the plans ask of one control cycle at time t (``WboscKickController.references``)."""
+
+    stance: str  # the foot that carries the robot
+    single: bool  # one foot in the air
+    swinging: bool  # the kick leg swings (swing, strike, wrap-up)
+    striking: bool  # from the middle of the swing to the end of the strike (``strike_gains``)
+    feet: dict[str, np.ndarray]  # soles' ground positions (robot frame, xy [m])
+    com_xy: np.ndarray  # CoM ground reference [m]
+    crouch: float  # 0…1 of CROUCH
+    foot: str  # the foot in the air (the kick foot, or the support foot while it steps)
+    p: np.ndarray  # that sole's position [m], velocity [m/s], acceleration [m/s²] (if single)
+    v: np.ndarray
+    a: np.ndarray
+    yaw: float  # [rad]
+    yaw_rate: float  # [rad/s]
+    torso_pitch: float  # [rad] the torso-upright task's pitch (forward +)
+
+
+@dataclass(frozen=True)
+class WboscConfig:
+    balance: str = "cmm"  # "cp" (capture point) | "cmm" (centroidal momentum)
+    interface: str = "blackbox"  # "blackbox" | "integration"
+    balance_first: bool = True
+    balance_enabled: bool = True  # False: no balance task (the push experiment's "balance off")
+    timing: KickTiming = field(default_factory=KickTiming)
+    step_timing: StepTiming = field(default_factory=StepTiming)
+    support_steps: tuple[tuple[float, float], ...] = ()  # [m] (forward, outward)
+    # support-foot steps tried, in this order, where the kick does not fit standing (see _make_plan); () never
+    # steps
+    support_com_x: float = 0.065  # [m] CoM reference ahead of the support ankle on one leg: far forward in the
+    # sole (it ends at 0.11 m), so the hip moves forward and gives the kick leg reach
+    strike_speed: float | None = None  # [m/s] fixed strike speed; None: from the kick calibration
+    aim_correction: bool = True  # aim against the calibration's mean direction offset of the kick foot
+    calibration_path: str | None = None  # None: the shipped calibration of this balance controller
+    kick_gains: tuple[float, float] = (400.0, 40.0)
+    strike_gains: tuple[float, float] | None = (900.0, 60.0)  # the kick-foot task's gains from the middle of the
+    # swing to the end of the strike: the lagging foot's speed at the ball is the kick (a third farther at the
+    # nominal spot); stiff throughout, the swing and the recovery fell on the randomized robot; None: kick_gains
+    posture_gains: tuple[float, float] = (60.0, 12.0)
+    torso_gains: tuple[float, float] | None = (80.0, 16.0)  # the torso-upright task (roll and pitch); None: off
+    torso_swing_gains: tuple[float, float] | None = None  # its gains while the kick leg swings (None: torso_gains;
+    # a torso left to swing back against the leg kicks farther but fell more on the randomized robot)
+    torso_lean: float = 0.1  # [rad] the torso leans forward this far by the end of the retraction and is back
+    # upright at the end of the recovery: the swing then tilts it back from forward, not from upright
+    torso_below_kick: bool = False  # the torso-upright task below the kick foot (else right below balance)
+    contact_gains: tuple[float, float] = (100.0, 20.0)  # [1/s², 1/s] the feet on the ground held to where they
+    # stand (flat, where they touched down): the support constraint's stabilization (see _contact_accelerations)
+    interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
+    predict_state: bool = True  # run the WBOSC on the state predicted for when the command takes effect
+    backend: str = "auto"  # "compiled" (the control cycle in C++: kick_cycle.hpp) | "python" (the reference
+    # modules) | "auto": compiled where it is built; both command the same kick (tests/test_wbosc_core.py)
+
+    def __post_init__(self) -> None:
+        if self.balance not in BALANCE_CONTROLLERS:
+            raise ValueError(f"balance must be one of {sorted(BALANCE_CONTROLLERS)}, got {self.balance!r}")
+        if self.backend not in ("auto", "compiled", "python"):
+            raise ValueError(f"backend must be 'auto', 'compiled' or 'python', got {self.backend!r}")
+        if not abs(self.torso_lean) <= MAX_TORSO_LEAN:
+            raise ValueError(f"torso_lean must be within ±{MAX_TORSO_LEAN} rad, got {self.torso_lean}")
+        for name in ("kick_gains", "strike_gains", "posture_gains", "torso_gains", "torso_swing_gains",
+                     "contact_gains"):
+            gains = getattr(self, name)
+            if gains is not None and (len(gains) != 2 or min(gains) < 0):
+                raise ValueError(f"{name} must be two gains (kp, kd) ≥ 0, got {gains}")
+        if self.interface not in ("blackbox", "integration"):
+            raise ValueError(f"interface must be 'blackbox' or 'integration', got {self.interface!r}")
+        if self.strike_speed is not None and not self.strike_speed > 0:
+            raise ValueError(f"strike_speed must be > 0 m/s, got {self.strike_speed}")
+        for step in self.support_steps:
+            if len(step) != 2 or not (abs(step[0]) <= MAX_SUPPORT_STEP and 0.0 <= step[1] <= MAX_SUPPORT_STEP):
+                raise ValueError(f"support_steps: each a (forward, outward ≥ 0) pair within {MAX_SUPPORT_STEP} m, "
+                                 f"got {step}")
+        sole_back, sole_front = nao.SOLE_CENTER_X - nao.SOLE_SIZE[0] / 2, nao.SOLE_CENTER_X + nao.SOLE_SIZE[0] / 2
+        if not sole_back + SUPPORT_MARGIN <= self.support_com_x <= sole_front - SUPPORT_MARGIN:
+            raise ValueError(f"support_com_x must lie inside the sole ({sole_back + SUPPORT_MARGIN:.3f}…"
+                             f"{sole_front - SUPPORT_MARGIN:.3f} m), got {self.support_com_x}")
+
+
+_SOLE_HALF = np.array(nao.SOLE_SIZE) / 2 - SUPPORT_MARGIN  # [m] half the sole, less the CoP margin
+
+
+def _sole_box(center: np.ndarray, side: float) -> tuple[np.ndarray, np.ndarray]:
+    middle = np.array((center[0] + nao.SOLE_CENTER_X, center[1] + side * nao.SOLE_CENTER_Y_OUTBOARD))
+    return middle - _SOLE_HALF, middle + _SOLE_HALF
+
+
+class WboscKickController:
+    def __init__(self, spec: RobotSpec, config: WboscConfig | None = None) -> None:
+        self.spec, self.config = spec, config or WboscConfig()
+        self.dyn = NaoDynamics()  # planning, and the hot path of the python backend
+        use_core = self.config.backend == "compiled" or (self.config.backend == "auto" and compiled.available())
+        self.backend = "compiled" if use_core else "python"
+        self.core = compiled.make_core(self.dyn, spec.control_dt) if use_core else None
+        self.estimator = (compiled.CompiledEstimator(self.core) if use_core
+                          else StateEstimator(self.dyn, spec.control_dt))
+        self.balance = BALANCE_CONTROLLERS[self.config.balance]()
+        gains = ServoGains.load()
+        self.interface = (BlackBoxInterface(gains) if self.config.interface == "blackbox"
+                          else IntegrationInterface(gains, **self.config.interface_options))
+        self.torso = (OrientationTask("torso", "torso", self.dyn, *self.config.torso_gains, axes=(0, 1))
+                      if self.config.torso_gains is not None else None)
+        self.posture = PostureTask(self.dyn, *self.config.posture_gains)
+        self.posture.target = np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS])
+        self._gaze_camera = self.dyn.frame_id("CameraBottom_frame")
+        self._head = [LOLA_JOINTS.index("HeadYaw"), LOLA_JOINTS.index("HeadPitch")]
+        self._head_q = np.asarray(self.dyn.lola_q)[self._head]
+        self._head_limits = (LOWER[self._head].tolist(), UPPER[self._head].tolist())
+        self.kick_tasks = {side: FrameTask(f"kick_{side}", f"{side[0]}_sole", self.dyn, *self.config.kick_gains)
+                           for side in ("left", "right")}
+        self.soles = {"left": self.dyn.frame_id("l_sole"), "right": self.dyn.frame_id("r_sole")}
+        self.hips = {"left": self.dyn.frame_id("LThigh"), "right": self.dyn.frame_id("RThigh")}
+        self._slices = {k: slice(*v) for k, v in spec.observation_layout.items()}
+        self._time_index = self._slices["time"].start
+        self._visible_index = self._slices["ball_visible"].start
+        self._ball_index = self._slices["ball_position"].start
+        needs_calibration = self.config.strike_speed is None or self.config.aim_correction
+        own = default_calibration_path(self.config.balance, spec.timing)  # else the 100 Hz one
+        path = self.config.calibration_path or (own if own.exists() else default_calibration_path(self.config.balance))
+        self.calibration = KickCalibration.load(path) if needs_calibration else None
+        self._stiffness_action = np.ones(spec.action_size - NUM_LOLA_JOINTS) if spec.control_stiffness else None
+        self.cycle = compiled.make_kick_cycle(self.core, **self._cycle_settings()) if use_core else None
+
+    def _cycle_settings(self) -> dict:
+        """The compiled cycle's constants (``CycleConfig`` in kick_cycle.hpp): this controller's."""
+        c, b, i, s = self.config, self.balance, self.interface, self.spec.observation_layout
+        gains = {"k_xi": b.k_xi, "kp_z": b.kp_z, "kd_z": b.kd_z} if isinstance(b, CapturePointBalance) else {
+            "kp": b.kp, "kd": b.kd}
+        swing = c.torso_swing_gains or c.torso_gains
+        torso = {"torso": True, "torso_frame": self.torso.frame_id, "torso_kp": c.torso_gains[0],
+                 "torso_kd": c.torso_gains[1], "torso_swing_kp": swing[0], "torso_swing_kd": swing[1],
+                 "torso_lean": c.torso_lean} if self.torso is not None else {}
+        integration = {"drift_correction": i.alpha, "lookahead": i.lookahead, "pure": i.pure} if isinstance(
+            i, IntegrationInterface) else {}
+        return {"obs_time": self._time_index, "obs_joints": s["joint_position"][0], "obs_gyro": s["gyroscope"][0],
+                "obs_angles": s["torso_angles"][0], "obs_fsr": s["fsr"][0], "obs_ball_visible": self._visible_index,
+                "obs_ball": self._ball_index, "dt": self.spec.control_dt,
+                "command_delay": self.spec.command_delay_cycles * self.spec.control_dt,
+                "predict_state": c.predict_state,
+                "balance_enabled": c.balance_enabled, "balance_first": c.balance_first,
+                "capture_point": isinstance(b, CapturePointBalance), **gains, "k_angular": b.k_angular,
+                "angular_rows_standing": b.angular_rows[False], "angular_rows_swinging": b.angular_rows[True],
+                **torso, "torso_below_kick": c.torso_below_kick, "kick_kp": c.kick_gains[0], "kick_kd": c.kick_gains[1],
+                "strike_kp": (c.strike_gains or c.kick_gains)[0], "strike_kd": (c.strike_gains or c.kick_gains)[1],
+                "posture_kp": self.posture.kp, "posture_kd": self.posture.kd, "posture_target": self.posture.target,
+                "contact_kp": c.contact_gains[0], "contact_kd": c.contact_gains[1],
+                "max_touchdown_wait": MAX_TOUCHDOWN_WAIT,
+                "camera_frame": self._gaze_camera, "head_joints": self._head, "head_q": self._head_q.tolist(),
+                "head_lower": self._head_limits[0], "head_upper": self._head_limits[1],
+                "ball_radius": nao.BALL_RADIUS, "soles": [self.soles["left"], self.soles["right"]],
+                "support_com_x": c.support_com_x, "crouch": CROUCH, "step_com_inward": STEP_COM_INWARD,
+                "sole_center_x": nao.SOLE_CENTER_X, "sole_center_y_outboard": nao.SOLE_CENTER_Y_OUTBOARD,
+                "sole_half": _SOLE_HALF, "integration": isinstance(i, IntegrationInterface), **integration,
+                "K": i.K, "D": i.D, "home": HOME, "lower": LOWER, "upper": UPPER,
+                "stiffness_actions": 0 if self._stiffness_action is None else len(self._stiffness_action)}
+
+    # ------------------------------------------------------------------ API
+    def reset(self, obs: np.ndarray) -> None:
+        """A new episode from its first observation (the kick command and the ball estimate are in it)."""
+        o = self._parse(obs)
+        self.estimator.reset(o["joint_position"], o["torso_angles"], o["fsr"])
+        self.interface.reset()
+        self.dyn.update(self.estimator.q, self.estimator.v)
+        self._feet_start = {s: self.dyn.frame_pose(f).translation.copy() for s, f in self.soles.items()}
+        # the hips on one leg, as plans expect them: the CoM moved support_com_x ahead of the ankle, crouched
+        # (from the standing pose, so a plan remade while the robot moves sees the same reach)
+        on_one_leg = np.array((self.config.support_com_x - self.dyn.com[0], 0.0, -CROUCH))
+        self._hips_on_one_leg = {s: self.dyn.frame_pose(f).translation + on_one_leg for s, f in self.hips.items()}
+        self.com_height = float(self.dyn.com[2])
+        if self.cycle is not None:
+            self.cycle.reset(self._feet_start["left"][:2], self._feet_start["right"][:2], self.com_height)
+        self.step: SupportStep | None = None  # planning reads the feet, which a step would move
+        # the plan's clock runs behind the episode's by _delay [s] while a late foot is awaited (ahead of it
+        # after an early touchdown); a kick starts at the ball's first sight
+        self._delay = 0.0
+        self._waiting_since: float | None = None  # [s] since when a late foot is awaited
+        self._ball_seen = bool(o["ball_visible"][0] > 0)
+        self._set_plan(*self._make_plan(o, t_start=0.0 if self._ball_seen else WAITING_START))
+        # the python backend's state (the compiled cycle keeps its own)
+        self.last_qdd: np.ndarray | None = None  # the previous cycle's constrained accelerations
+        # the last solve's (q, v, support frame ids, tasks in priority order), for inspection and benchmarks
+        self.last_problem: tuple[np.ndarray, np.ndarray, list[int], list[Task]] | None = None
+        self._failures = 0
+
+    @property
+    def plan_delay(self) -> float:
+        """How far [s] the plan's clock runs behind the episode's (waiting for a late foot; < 0 after an early
+        touchdown), as of the last control cycle."""
+        return self.cycle.delay if self.cycle is not None else self._delay
+
+    @property
+    def failures(self) -> int:
+        """Control cycles of this episode whose solve broke down (the posture held instead)."""
+        return self.cycle.failures if self.cycle is not None else self._failures
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        t = float(obs[self._time_index])
+        self._replan(obs, t)
+        if self.cycle is not None:
+            return self.cycle.act(obs)
+        o = self._parse(obs)
+        q, v = self.estimator.update(o["joint_position"], o["gyroscope"], o["torso_angles"], o["fsr"])
+        t = self._plan_time(t, self.estimator.down)
+        delay = self.spec.command_delay_cycles * self.spec.control_dt
+        joints = o["joint_position"]
+        if self.config.predict_state and self.last_qdd is not None and delay > 0:
+            # the command acts after the delay: predict the state there with the previous command's q̈
+            qdd = self.last_qdd
+            q = pin.integrate(self.dyn.model, q, v * delay + 0.5 * qdd * delay * delay)
+            v = v + qdd * delay
+            joints = q[self.dyn.lola_q]
+        ball = o["ball_position"] if o["ball_visible"][0] > 0 else self.plan.ball_xy
+        sol = self._solve_at(q, v, t, ball)
+        if sol is None:  # the estimate or the solve broke down (a fall under way): hold the posture, stiff
+            self.last_qdd = None
+            self._failures += 1
+            return self._action(o["joint_position"])
+        torque, qdd = sol
+        self.last_qdd = qdd
+        act = self.dyn.lola_v
+        return self._action(self.interface.targets(joints, v[act], torque, qdd[act], self.spec.control_dt))
+
+    def _replan(self, obs: np.ndarray, t: float) -> None:
+        """A new plan at the ball's first sight, or when its estimate moved before the kick foot lifts."""
+        if not obs[self._visible_index] > 0:
+            return
+        if not self._ball_seen:  # first sight: the kick starts now
+            self._ball_seen = True
+            self._set_plan(*self._make_plan(self._parse(obs), t_start=t - self.plan_delay))
+            return
+        ball = self.plan.ball_xy
+        if math.hypot(float(obs[self._ball_index]) - ball[0], float(obs[self._ball_index + 1]) - ball[1]) \
+                <= REPLAN_DISTANCE:
+            return
+        t -= self.plan_delay
+        first = self.step if self.step is not None else self.plan
+        if t < first.t_lift:
+            self._set_plan(*self._make_plan(self._parse(obs), keep_foot=True, t_start=first.t_start))
+        elif t < self.plan.t_lift:  # the support step is under way: remake the kick from where it ends
+            self._set_plan(*self._make_plan(self._parse(obs), keep_foot=True, keep_step=True))
+
+    def _plan_time(self, t: float, down: list[bool]) -> float:
+        """The plan's time at episode time t [s], given which feet are down (``down``: left, right): a foot that
+        touches down early in its put-down skips to its settling, and the plan waits (up to
+        ``MAX_TOUCHDOWN_WAIT``) at the end of single support for a foot that has not touched down."""
+        tau = t - self._delay
+        step = self.step
+        motion = step if step is not None and tau < step.t_done else self.plan
+        t_place, t_end = (step.t_apex, step.t_done) if motion is step else (self.plan.t_recovered, self.plan.t_placed)
+        foot_down = down[0 if motion.foot == "left" else 1]
+        if foot_down:
+            self._waiting_since = None
+        if t_place <= tau < motion.t_landed and foot_down:  # early: it settles from now
+            tau = motion.t_landed
+        elif t_end <= tau < t_end + MAX_TOUCHDOWN_WAIT and not foot_down:  # late: keep pressing it down
+            if self._waiting_since is None:
+                self._waiting_since = t
+            if t - self._waiting_since < MAX_TOUCHDOWN_WAIT:
+                tau = t_end - 1e-9
+        self._delay = t - tau
+        return tau
+
+    def _set_plan(self, step: SupportStep | None, plan: KickPlan) -> None:
+        self.step, self.plan = step, plan
+        if self.cycle is not None:
+            self.cycle.set_plan(compiled.kick_spec(plan), compiled.step_spec(step))
+
+    def references(self, t: float) -> CycleReferences:
+        """What the plans ask of the control cycle at time t [s]."""
+        plan, step = self.plan, self.step
+        stepping = step is not None and t < step.t_done
+        motion = step if stepping else plan  # what moves the foot in the air now
+        feet = self._feet_at(t)
+        com_xy, crouch = self._com_reference(t, feet)
+        single = motion.single_support(t)
+        p, v, a, yaw, yaw_rate = motion.foot_reference(t)
+        striking = not stepping and 0.5 * (plan.t_retracted + plan.t_strike) <= t < plan.t_through
+        return CycleReferences(self._stance_foot(t), single, plan.phase(t) in SWING_PHASES, striking, feet, com_xy,
+                               crouch, motion.foot, p, v, a, yaw, yaw_rate,
+                               0.0 if stepping else self._torso_pitch(t))
+
+    def _torso_pitch(self, t: float) -> float:
+        """The torso's pitch reference [rad] at plan time t: leaning forward (``torso_lean``) from the kick's
+        start to the end of the retraction, held to the strike, upright again by the end of the recovery."""
+        plan, lean = self.plan, self.config.torso_lean
+        if t < plan.t_strike:
+            return lean * smoothstep((t - plan.t_start) / (plan.t_retracted - plan.t_start))
+        return lean * (1.0 - smoothstep((t - plan.t_strike) / (plan.t_recovered - plan.t_strike)))
+
+    def _solve_at(self, q: np.ndarray, v: np.ndarray, t: float, ball_xy: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray] | None:
+        """The prioritized torques (LoLA order) [N·m] and the accelerations q̈ they produce at state (q, v) and
+        plan time t, the head turned towards the ball estimate ``ball_xy``; ``None`` if the solve breaks down."""
+        r = self.references(t)
+        dyn = self.dyn
+        dyn.update(q, v)
+        self._look_at(q, ball_xy)
+        com_height = self.com_height - CROUCH * r.crouch
+        if r.single:
+            polygon = _sole_box(r.feet[r.stance], _side(r.stance))
+            contacts = [self.soles[r.stance]]
+        else:
+            lo_l, hi_l = _sole_box(r.feet["left"], 1.0)
+            lo_r, hi_r = _sole_box(r.feet["right"], -1.0)
+            polygon = (np.minimum(lo_l, lo_r), np.maximum(hi_l, hi_r))
+            contacts = [self.soles["left"], self.soles["right"]]
+        balance = self.balance.update(dyn, r.com_xy, com_height, polygon, r.swinging)
+        if self.torso is not None:  # upright (leaning as the plan asks): roll 0, the yaw left as it is
+            rot = dyn.frame_pose(self.torso.frame_id).rotation
+            self.torso.target = pin.rpy.rpyToMatrix(0.0, r.torso_pitch, math.atan2(rot[1, 0], rot[0, 0]))
+            swing_gains = self.config.torso_swing_gains
+            self.torso.kp, self.torso.kd = swing_gains if r.swinging and swing_gains else self.config.torso_gains
+        if not self.config.balance_enabled:
+            upper = [] if self.torso is None else [self.torso]
+        else:
+            upper = [balance] if self.torso is None else [balance, self.torso]
+        tasks = list(upper)
+        if r.single:
+            task = self.kick_tasks[r.foot]
+            task.kp, task.kd = self.config.strike_gains if r.striking and self.config.strike_gains \
+                else self.config.kick_gains
+            task.set_target(r.p, pin.rpy.rpyToMatrix(0.0, 0.0, r.yaw), np.concatenate((r.v, (0.0, 0.0, r.yaw_rate))),
+                            np.concatenate((r.a, np.zeros(3))))
+            if self.torso is not None and self.config.torso_below_kick:
+                lead = upper[:-1]  # balance, if on
+                tasks = [*lead, task, self.torso] if self.config.balance_first else [task, *lead, self.torso]
+            else:
+                tasks = [*upper, task] if self.config.balance_first else [task, *upper]
+        tasks.append(self.posture)
+        self.last_problem = (q, v, contacts, tasks)
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):  # a diverged estimate: non-finite, caught below
+                sol = solve(dyn, contacts, tasks, self._contact_accelerations(contacts, v))
+        except np.linalg.LinAlgError:
+            return None
+        torque, qdd = sol.torque, sol.qdd
+        return (torque, qdd) if math.isfinite(float(torque.sum()) + float(qdd.sum())) else None  # no inf, no NaN
+
+    def _contact_accelerations(self, contacts: list[int], v: np.ndarray) -> np.ndarray:
+        """The support feet's desired accelerations (6 per foot, ``dyn.update`` first): a PD (``contact_gains``)
+        towards where each stands (``StateEstimator.ground_pose``: flat, where it touched down). The support
+        constraint alone (no acceleration) lets a foot that the model thinks fixed but that tilts onto an edge or
+        whose kinematics drift (encoder offsets) drift on; this brings it back flat."""
+        kp, kd = self.config.contact_gains
+        out = []
+        for frame in contacts:
+            ground = self.estimator.ground_pose(0 if frame == self.soles["left"] else 1)
+            now = self.dyn.frame_pose(frame)
+            error = np.concatenate((ground.translation - now.translation, pin.log3(ground.rotation @ now.rotation.T)))
+            out.append(kp * error - kd * (self.dyn.frame_jacobian(frame) @ v))
+        return np.concatenate(out)
+
+    def _look_at(self, q: np.ndarray, ball_xy: np.ndarray) -> None:
+        """Posture targets of HeadYaw/HeadPitch that centre the ball in the bottom camera (the ball near the
+        feet is at the edge of its 61° × 48° view with the head straight)."""
+        camera = self.dyn.frame_pose(self._gaze_camera)
+        x, y, z = (np.array((ball_xy[0], ball_xy[1], nao.BALL_RADIUS)) - camera.translation) @ camera.rotation  # camera
+        errors = (math.atan2(y, x), math.atan2(-z, math.hypot(x, y)))  # yaw, pitch (+ = the ball is below)
+        target, (lower, upper) = self.posture.target, self._head_limits
+        for k, (joint, q_index) in enumerate(zip(self._head, self._head_q, strict=True)):
+            target[joint] = min(max(q[q_index] + errors[k], lower[k]), upper[k])
+
+    def _action(self, targets: np.ndarray) -> np.ndarray:
+        action = targets_to_action(targets).astype(np.float32)  # clipped to the joint limits there
+        if self._stiffness_action is not None:
+            action = np.concatenate((action, self._stiffness_action.astype(np.float32)))
+        return action
+
+    # ------------------------------------------------------------- helpers
+    def _parse(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        values = np.asarray(obs, dtype=np.float64)
+        return {k: values[s] for k, s in self._slices.items()}
+
+    def _stance_foot(self, t: float) -> str:
+        """The foot that carries the robot at time t: the kick foot during a support step, else the other."""
+        stepping = self.step is not None and t < self.step.t_done
+        return self.plan.foot if stepping else _other(self.plan.foot)
+
+    def com_reference(self, t: float) -> tuple[np.ndarray, float]:
+        """The CoM ground reference (robot frame, xy [m]) at time t and how far [0…1] the robot is crouched
+        onto one leg: from between the feet onto the kick foot while the support foot steps (if it does), then
+        onto the support foot for the kick, and back between the feet."""
+        return self._com_reference(t, self._feet_at(t))
+
+    def _com_reference(self, t: float, feet: dict[str, np.ndarray]) -> tuple[np.ndarray, float]:
+        plan, step = self.plan, self.step
+        middle = 0.5 * (feet["left"] + feet["right"])
+        if step is not None and t < step.t_done:
+            weight = step.support_weight(t)
+            return middle + weight * (self._step_com_xy(feet, plan.foot) - middle), weight
+        center = feet[self._stance_foot(t)] + np.array((self.config.support_com_x, 0.0))
+        start = middle if step is None else self._step_com_xy(feet, plan.foot)
+        crouch = 1.0 if step is not None and t < plan.t_lift else plan.support_weight(t)
+        return plan.com_reference(t, center, start, middle), crouch
+
+    @staticmethod
+    def _step_com_xy(feet: dict[str, np.ndarray], stance: str) -> np.ndarray:
+        """CoM ground reference [m] while the support foot steps: over the stance sole's centre, moved inward
+        by ``STEP_COM_INWARD`` (less spread for the stepping leg, whose ankle roll would reach its limit)."""
+        return feet[stance] + np.array((nao.SOLE_CENTER_X, -_side(stance) * STEP_COM_INWARD))
+
+    def _feet_at(self, t: float) -> dict[str, np.ndarray]:
+        """The soles' ground positions (robot frame, xy [m]) while standing at time t (before/after the step)."""
+        feet = {side: p[:2].copy() for side, p in self._feet_start.items()}
+        if self.step is not None and t >= self.step.t_done:
+            feet[self.step.foot] = self.step.end[:2].copy()
+        return feet
+
+    def _make_plan(self, o: dict[str, np.ndarray], keep_foot: bool = False, keep_step: bool = False,
+                   t_start: float = 0.0) -> tuple[SupportStep | None, KickPlan]:
+        """The support step (or None) and the kick plan for the ball estimate and the command, starting at
+        plan time ``t_start`` [s] (a ball not seen yet is assumed at ``LOOK_SPOT``).
+
+        Standing where it is, the robot turns the kick towards straight ahead (up to ``DIRECTION_SLACK_DEG``)
+        until the feet keep clear; that kick is taken if it fits (the leg reaches, the feet come no closer
+        than ``FEET_GAP − FIT_TOLERANCE``) and the calibration's strongest kick from there reaches
+        ``STRENGTH_MARGIN`` × the distance. Otherwise the support foot steps first (the first of
+        ``config.support_steps`` after which such a kick exists, turned by ``SMALL_TURN_DEG`` at most: a step
+        forward brings a far ball into the range of the strong kicks); if none helps, the kick without a
+        step. ``keep_step``: the step is under way and only the kick after it is remade.
+
+        Outward steps (room for outward kicks) were tried and left out: with the CoM over the stance foot the
+        stepping leg's ankle roll reaches its limit (−22.8°) at 2 cm, the foot lands tilted and rolls under
+        load; moving the CoM inward far enough takes the capture point out of the sole."""
+        ball = o["ball_position"].copy() if o["ball_visible"][0] > 0 else np.array(LOOK_SPOT)
+        cos_d, sin_d, distance = o["command"]
+        commanded, distance = math.atan2(sin_d, cos_d), float(distance)
+        sign = 1.0 if commanded < 0 else -1.0
+        turns = [math.radians(k * DIRECTION_STEP_DEG) * sign
+                 for k in range(int(DIRECTION_SLACK_DEG / DIRECTION_STEP_DEG) + 1)
+                 if k * DIRECTION_STEP_DEG <= abs(math.degrees(commanded)) + 1e-9]
+
+        def fits(step: SupportStep | None, plan: KickPlan) -> bool:
+            return (plan.in_reach and plan.clearance >= -FIT_TOLERANCE
+                    and (step is None or step.ball_clearance(ball) >= 0.0) and not cramped(step, plan))
+
+        def inward_limit(step: SupportStep | None, foot: str) -> float:
+            """The most [deg] a kick may send the ball inwards: less for a ball close to the feet or wide of them."""
+            shift = 0.0 if step is None else float(step.displacement[0])
+            close = ball[0] - shift - NOMINAL_SPOT_X < CRAMPED_BALL_X
+            wide = _side(foot) * ball[1] - nao.KICK_SPOT[1] > WIDE_BALL_Y
+            return CRAMPED_TURN_DEG if close or wide else MAX_INWARD_DEG
+
+        def cramped(step: SupportStep | None, plan: KickPlan) -> bool:
+            """A ball kicked steeply inwards: the swing folds the kick leg onto its joint limits."""
+            return inward_deg(plan) > inward_limit(step, plan.foot) + 1e-9
+
+        def inward_deg(plan: KickPlan) -> float:
+            """How far [deg] the ball is sent inwards of straight (towards the support foot's side)."""
+            return -_side(plan.foot) * (math.degrees(plan.direction) + self._aim_deg(plan.foot))
+
+        def search(displacement: tuple[float, float] | SupportStep | None, turns: list[float],
+                   foot: str | None = None) -> tuple[SupportStep | None, KickPlan, float]:
+            """The first reachable kick over the turns after the step, else the first that fits, else the
+            commanded one; and its strength [m]."""
+            candidates = [self._plan_for(ball, commanded + turn, distance, displacement, foot, t_start)
+                          for turn in turns]
+            return next((c for c in candidates if c[1].reachable and fits(*c[:2])),
+                        next((c for c in candidates if fits(*c[:2])), candidates[0]))
+
+        kept = self.plan.foot if keep_foot else None
+        if keep_step:
+            return search(self.step, turns, kept)[:2]
+        standing = search(None, turns, kept)
+        if fits(*standing[:2]) and standing[2] >= STRENGTH_MARGIN * distance:
+            return standing[:2]
+        small = [turn for turn in turns if abs(turn) <= math.radians(SMALL_TURN_DEG) + 1e-9]
+        for displacement in self.config.support_steps:
+            for foot in [kept] if kept else ["left", "right"]:
+                step, plan, strongest = search(displacement, small, foot)
+                if fits(step, plan) and strongest >= STRENGTH_MARGIN * distance:
+                    return step, plan
+        if cramped(None, standing[1]):  # no step helps: kick as far inwards as the leg can, no farther
+            foot = standing[1].foot
+            return search(None, [-_side(foot) * math.radians(inward_limit(None, foot)) - commanded], foot)[:2]
+        return standing[:2]
+
+    def _aim_deg(self, foot: str) -> float:
+        """The aim correction [deg] the plans of ``foot`` carry (the kick aims this much off the command)."""
+        return self.calibration.aim_offset_deg(foot) if self.config.aim_correction else 0.0
+
+    def _plan_for(self, ball: np.ndarray, direction: float, distance: float,
+                  step_xy: tuple[float, float] | SupportStep | None, foot: str | None,
+                  t_start: float) -> tuple[SupportStep | None, KickPlan, float]:
+        """The kick with ``foot`` (None: the one ``choose_foot`` picks) after the support foot has stepped
+        ``step_xy`` (forward, outward [m]; a ``SupportStep``: that step; None: no step), starting at plan time
+        ``t_start`` [s] (a new step's start, or the kick's), and the calibration's strongest kick [m] from there."""
+        feet = self._feet_at(0.0)
+        foot = foot or choose_foot(ball, direction, feet)
+        support = _other(foot)
+        if isinstance(step_xy, SupportStep) or step_xy is None:
+            step = step_xy
+        else:
+            shift = np.array((step_xy[0], _side(support) * step_xy[1]))
+            step = SupportStep(support, self._feet_start[support], shift, self.config.step_timing, t_start)
+        shift = np.zeros(2) if step is None else step.displacement
+        ball_offset = float(ball[0] - shift[0] - NOMINAL_SPOT_X)  # the ball as the calibration sees it
+        speed = (self.config.strike_speed if self.config.strike_speed is not None
+                 else self.calibration.strike_speed(distance, ball_offset))
+        direction -= math.radians(self._aim_deg(foot))
+        hip = self._hips_on_one_leg[foot] + np.array((*shift, 0.0))  # the hip follows the support foot
+        plan = KickPlan(foot, self._feet_start[foot], ball, direction, distance, hip, self.config.timing, speed,
+                        feet[support] + shift, t_start=t_start if step is None else step.t_done)
+        strongest = math.inf if self.calibration is None else self.calibration.max_distance(ball_offset)
+        return step, plan, strongest
+
+
+def _other(foot: str) -> str:
+    return "right" if foot == "left" else "left"
+
+
+def _side(foot: str) -> float:
+    return 1.0 if foot == "left" else -1.0
+
+
+@register_controller("wbosc-cmm", "WBOSC kick, centroidal-momentum balance, black-box interface")
+def make_wbosc_cmm(spec: RobotSpec) -> WboscKickController:
+    return WboscKickController(spec, WboscConfig(balance="cmm"))
+
+
+@register_controller("wbosc-cp", "WBOSC kick, capture-point balance, black-box interface")
+def make_wbosc_cp(spec: RobotSpec) -> WboscKickController:
+    return WboscKickController(spec, WboscConfig(balance="cp"))
