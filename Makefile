@@ -5,9 +5,9 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test test-slow lint bench model
+.PHONY: demo test test-slow lint bench model figures
 
-$(STAMP): pyproject.toml setup.py controllers/wbosc_core.cpp controllers/wbosc_core.hpp controllers/kick_cycle.hpp
+$(STAMP): pyproject.toml setup.py nao_kick/controllers/wbosc_core.cpp nao_kick/controllers/wbosc_core.hpp nao_kick/controllers/kick_cycle.hpp
 	@ldconfig -p | grep -q 'libEGL_mesa.so.0' || { command -v apt-get >/dev/null && \
 		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri) \
 		|| echo "warning: no EGL (Mesa) found; rendering tests will fail"; }
@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml setup.py controllers/wbosc_core.cpp controllers/wbosc_c
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q torch==2.13.0
 	$(PY) -m pip install -q setuptools wheel pybind11 cmeel-eigen pin  # what the compiled WBOSC core builds with
-	$(PY) -m pip install -q --no-build-isolation -e '.[dev]'
+	$(PY) -m pip install -q --no-build-isolation -e '.[all,dev]'
 	touch $@
 
 demo: $(STAMP)
@@ -32,6 +32,19 @@ test-slow: $(STAMP)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
+
+# every figure of the README's evaluation table (≈ 25 min on 2 cores), then the table itself
+FIGURES := out/figures
+figures: $(STAMP)
+	$(VENV)/bin/nao-kick eval --controller wbosc-cmm --episodes 100 --seed 1000 --noise none --ball-obs oracle \
+		--no-randomize --workers 2 --quiet --json $(FIGURES)/0-wbosc-cmm-none-oracle-nominal.json
+	for c in stand keyframe wbosc-cp wbosc-cmm; do \
+		$(VENV)/bin/nao-kick eval --controller $$c --episodes 100 --seed 1000 --workers 2 --quiet \
+			--json $(FIGURES)/1-$$c-v1.json || exit 1; done
+	$(VENV)/bin/nao-kick eval --controller wbosc-cmm --episodes 100 --seed 1000 --timing v6 --workers 2 --quiet \
+		--json $(FIGURES)/2-wbosc-cmm-v1-v6.json
+	$(VENV)/bin/nao-kick report $(FIGURES)/*.json | tee $(FIGURES)/table.md
+	$(VENV)/bin/nao-kick bench env --json $(FIGURES)/bench_env.json
 
 bench: $(STAMP)
 	$(VENV)/bin/nao-kick bench env --json out/bench_env.json

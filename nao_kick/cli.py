@@ -1,15 +1,16 @@
 """``nao-kick``: one command line for the project's jobs.
 
     nao-kick eval --controller stand --episodes 10 --json out.json
+    nao-kick report out/figures/*.json        # a Markdown table of evaluation records
     nao-kick bench env --json bench.json
     nao-kick bench timestep
     nao-kick bench vision --json vision.json
     nao-kick vision --episodes 1 --out DIR    # annotated frames + video
-    nao-kick vision fit-model                 # refit models/vision/vision_model.json
+    nao-kick vision fit-model                 # refit nao_kick/models/vision/vision_model.json
     nao-kick bench wbosc | interfaces | push
-    nao-kick identify-servos  # refit models/wbosc/servo_gains.json
-    nao-kick calibrate-kick   # remeasure models/wbosc/kick_calibration_{cmm,cp}.json
-    nao-kick model            # regenerate models/nao from the parameter table
+    nao-kick identify-servos  # refit nao_kick/models/wbosc/servo_gains.json
+    nao-kick calibrate-kick   # remeasure nao_kick/models/wbosc/kick_calibration_{cmm,cp}.json
+    nao-kick model            # regenerate nao_kick/models/nao from the parameter table
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import json
 import sys
 from pathlib import Path
 
-from nao_kick_env.jsonio import write_json_atomic
+from nao_kick.jsonio import write_json_atomic
 
 
 def _write_json(payload: dict, path: Path | None) -> None:
@@ -29,31 +30,44 @@ def _write_json(payload: dict, path: Path | None) -> None:
     print(f"wrote {path}")
 
 
+def _format(value: object) -> str:
+    if isinstance(value, list):
+        return "[" + ", ".join(_format(v) for v in value) + "]"
+    return str(value) if isinstance(value, int | str) else f"{value:.4g}"
+
+
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from eval.runner import EvalConfig, evaluate
+    from nao_kick.eval.runner import EvalConfig, evaluate
 
     config = EvalConfig(controller=args.controller, episodes=args.episodes, seed=args.seed, noise=args.noise,
                         ball_obs=args.ball_obs, timing=args.timing, randomize=args.randomize, workers=args.workers)
-    from controllers.registry import make_controller
-
-    env = config.make_env()  # fail fast on a bad argument, before any worker starts
-    make_controller(config.controller, env)
-    env.close()
     result = evaluate(config, progress=not args.quiet)
     agg = result.aggregate
-    print(f"controller={config.controller} episodes={agg['episodes']} noise={config.noise} timing={config.timing} "
-          f"ball_obs={config.ball_obs} seed={config.seed}{'' if result.complete else ' (interrupted)'}")
+    print(f"controller={config.controller} episodes={agg['episodes']} seeds={config.seed}…"
+          f"{config.seed + config.episodes - 1} noise={config.noise} ball_obs={config.ball_obs} "
+          f"timing={config.timing} randomize={config.randomize} backend={result.backend}"
+          f"{'' if result.complete else ' (interrupted)'}")
     for key, value in agg.items():
-        print(f"  {key:28s} {value if value is None or isinstance(value, int) else f'{value:.4g}'}")
+        print(f"  {key:34s} {_format(value)}")
     if args.json:
         result.write_json(args.json)
         print(f"wrote {args.json}")
     return 0 if result.complete else 130
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from nao_kick.eval.report import markdown
+
+    missing = [str(p) for p in args.records if not p.exists()]
+    if missing:
+        raise ValueError(f"no evaluation record at {', '.join(missing)}")
+    print(markdown(args.records))
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     if args.name == "env":
-        from bench.env_throughput import run
+        from nao_kick.bench.env_throughput import run
 
         out = run(steps=args.steps, repeats=args.repeats, timing=args.timing, ball_obs=args.ball_obs)
         print(f"env_steps_per_s           {out['env_steps_per_s']:.0f}  (ball_obs {out['ball_obs']})")
@@ -61,7 +75,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(f"ratio                     {out['ratio']:.3f}  (timing {out['timing']}, "
               f"physics {1 / out['physics_dt_s']:.0f} Hz, control {1 / out['control_dt_s']:.1f} Hz)")
     elif args.name == "wbosc":
-        from bench.wbosc import run
+        from nao_kick.bench.wbosc import run
 
         out = run()
         for key, value in out.items():
@@ -73,14 +87,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                   f"{row['solve_us_warm'] or float('nan'):4.0f} µs)  "
                   f"env {row['env_steps_per_s_with_wbosc']:5.0f} steps/s")
     elif args.name == "push":
-        from bench.push import run
+        from nao_kick.bench.push import run
 
         out = run(trials=args.trials, noise=args.noise, balance_kind=args.balance)
         for row in out["results"]:
             print(f"ball {row['speed_mps']:4.1f} m/s  survive: balance on {row['survive_balance_on']:.0%}  "
                   f"balance off {row['survive_balance_off']:.0%}")
     elif args.name == "interfaces":
-        from bench.interface_tracking import run
+        from nao_kick.bench.interface_tracking import run
 
         out = run()
         for name, rows in out["results"].items():
@@ -88,7 +102,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                 print(f"{name:12s} {joint:15s} rms {row['rms_error_rad']:.4f} rad  "
                       f"amplitude growth {row['amplitude_growth']:.3f}")
     elif args.name == "vision":
-        from bench.vision import run
+        from nao_kick.bench.vision import run
 
         out = run(samples=args.samples, noise=args.noise)
         for key, value in out.items():
@@ -102,7 +116,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                   f"{med if med is None else f'{med:15.4f}'}  {p95 if p95 is None else f'{p95:7.4f}'}  "
                   f"{rel if rel is None else f'{rel:15.4f}'}")
     else:
-        from bench.timestep_accuracy import run
+        from nao_kick.bench.timestep_accuracy import run
 
         out = run()
         print(f"reference {out['reference_hz']:.0f} Hz, {out['duration_s']} s scripted run; "
@@ -115,8 +129,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 def _cmd_vision(args: argparse.Namespace) -> int:
     if args.action == "fit-model":
-        from bench.vision import fit_error_model
-        from nao_kick_env.vision.error_model import default_model_path
+        from nao_kick.bench.vision import fit_error_model
+        from nao_kick.env.vision.error_model import default_model_path
 
         model = fit_error_model(samples=args.samples, seed=args.seed, noise=args.noise)
         path = args.out or default_model_path()
@@ -134,7 +148,8 @@ def _cmd_vision(args: argparse.Namespace) -> int:
 
 
 def _cmd_identify(args: argparse.Namespace) -> int:
-    from controllers.interfaces import default_gains_path, identify_servo_gains
+    from nao_kick.calibration.servos import identify_servo_gains
+    from nao_kick.controllers.interfaces import default_gains_path
 
     gains = identify_servo_gains()
     path = args.out or default_gains_path()
@@ -144,11 +159,12 @@ def _cmd_identify(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from controllers.kick_calibration import DEFAULT_SPEEDS, calibrate_kick, default_calibration_path
+    from nao_kick.calibration.kick import calibrate_kick
+    from nao_kick.controllers.kick_calibration import DEFAULT_SPEEDS, default_calibration_path
 
     for balance in args.balance:
         cal = calibrate_kick(tuple(args.speeds or DEFAULT_SPEEDS), balance=balance, timing=args.timing,
-                             workers=args.workers)
+                             repeats=args.repeats, workers=args.workers)
         path = cal.save(args.out or default_calibration_path(balance, args.timing))
         print(f"wbosc-{balance}: strongest kick {cal.max_distance():.2f} m at the nominal spot; aim offsets "
               + ", ".join(f"{f} {o:+.1f}°" for f, o in cal.direction_offsets_deg.items()) + f"; wrote {path}")
@@ -156,14 +172,14 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def _cmd_record(args: argparse.Namespace) -> int:
-    from controllers.keyframe import record_keyframes
+    from nao_kick.calibration.keyframes import record_keyframes
 
     print(f"wrote {record_keyframes(args.out)}")
     return 0
 
 
 def _cmd_model(args: argparse.Namespace) -> int:
-    from nao_kick_env.robot.assets import write_model_folder
+    from nao_kick.env.assets import write_model_folder
 
     for path in write_model_folder(args.out):
         print(path)
@@ -174,18 +190,23 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nao-kick", description="NAO kick benchmark and controllers")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    ev = sub.add_parser("eval", help="evaluate a controller over seeded kick episodes")
+    ev = sub.add_parser("eval", help="evaluate a controller over seeded kick episodes (v1's conditions by default)")
     ev.add_argument("--controller", default="stand", help="registered controller name (default: stand)")
     ev.add_argument("--episodes", type=int, default=10)
     ev.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED+i")
-    ev.add_argument("--noise", default="nominal", help="none | nominal | harsh")
-    ev.add_argument("--ball-obs", default="oracle", help="ball observation mode (oracle)")
+    ev.add_argument("--noise", default="nominal", help="none | nominal (default) | harsh")
+    ev.add_argument("--ball-obs", default="vision", help="vision (default: rendered cameras) | vision_model | oracle")
     ev.add_argument("--timing", default="v5", help="v5 (100 Hz) | v6 (83.3 Hz, 36 ms)")
-    ev.add_argument("--randomize", action="store_true", help="domain randomization on")
+    ev.add_argument("--randomize", action=argparse.BooleanOptionalAction, default=True,
+                    help="randomize the robot (default; --no-randomize: the nominal robot, the controllers' model)")
     ev.add_argument("--workers", type=int, default=1, help="parallel processes")
     ev.add_argument("--json", type=Path, default=None, help="write per-episode rows and the aggregate here")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     ev.set_defaults(func=_cmd_eval)
+
+    rep = sub.add_parser("report", help="a Markdown table of evaluation records (nao-kick eval --json)")
+    rep.add_argument("records", type=Path, nargs="+", help="evaluation JSON files")
+    rep.set_defaults(func=_cmd_report)
 
     be = sub.add_parser("bench", help="run a benchmark (prints figures, optional JSON)")
     be.add_argument("name", choices=("env", "timestep", "vision", "wbosc", "interfaces", "push"))
@@ -210,23 +231,26 @@ def build_parser() -> argparse.ArgumentParser:
     vi.set_defaults(func=_cmd_vision)
 
     ide = sub.add_parser("identify-servos", help="identify the servo gains K, D for the black-box interface")
-    ide.add_argument("--out", type=Path, default=None, help="output file (default: models/wbosc/servo_gains.json)")
+    ide.add_argument("--out", type=Path, default=None,
+                     help="output file (default: nao_kick/models/wbosc/servo_gains.json)")
     ide.set_defaults(func=_cmd_identify)
 
     cal = sub.add_parser("calibrate-kick", help="measure rest distance vs strike speed of the WBOSC kick")
     cal.add_argument("--balance", nargs="+", choices=("cmm", "cp"), default=["cmm", "cp"])
     cal.add_argument("--speeds", type=float, nargs="+", default=None, help="strike speeds [m/s] (default 0.4…2.0)")
     cal.add_argument("--timing", default="v5", choices=("v5", "v6"), help="timing preset")
+    cal.add_argument("--repeats", type=int, default=3, help="kicks per foot and grid point (randomized robots)")
     cal.add_argument("--workers", type=int, default=1, help="parallel processes")
     cal.add_argument("--out", type=Path, default=None, help="output file (one balance only)")
     cal.set_defaults(func=_cmd_calibrate)
 
     rec = sub.add_parser("record-keyframes", help="record the keyframe kick from the WBOSC at the nominal spot")
-    rec.add_argument("--out", type=Path, default=None, help="output file (default: models/keyframes/kick_right.json)")
+    rec.add_argument("--out", type=Path, default=None,
+                     help="output file (default: nao_kick/models/keyframes/kick_right.json)")
     rec.set_defaults(func=_cmd_record)
 
     mo = sub.add_parser("model", help="regenerate the NAO model folder from the parameter table")
-    mo.add_argument("--out", type=Path, default=None, help="output folder (default: the shipped models/nao)")
+    mo.add_argument("--out", type=Path, default=None, help="output folder (default: the shipped nao_kick/models/nao)")
     mo.set_defaults(func=_cmd_model)
     return parser
 

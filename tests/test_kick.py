@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from controllers import CONTROLLERS, make_controller
-from controllers.kick_planner import TOE_X, KickPlan, KickTiming, choose_foot, sole_footprint
-from nao_kick_env.kick_env import NaoKickEnv
-from nao_kick_env.robot import nao_v5 as nao
-from nao_kick_env.scenario import KickTask
+from nao_kick.controllers import CONTROLLERS, make_controller
+from nao_kick.controllers.kick_planner import TOE_X, KickPlan, KickTiming, choose_foot, sole_footprint
+from nao_kick.env.kick_env import NaoKickEnv
+from nao_kick.env.scenario import KickTask
+from nao_kick.robot import nao_v5 as nao
 
 
 def _plan(direction=0.2, distance=2.0, ball=(0.27, -0.05)):
@@ -21,9 +21,10 @@ def _plan(direction=0.2, distance=2.0, ball=(0.27, -0.05)):
 
 
 def test_foot_trajectory_is_continuous_in_position_and_velocity():
+    """… over the whole single support (at its end the foot, pressed 5 mm into the ground, is a constraint)."""
     plan = _plan()
     for seg in plan.segments:
-        for t in (seg.t0, seg.t1):
+        for t in (seg.t0, seg.t1) if seg.t1 < plan.t_placed else (seg.t0,):
             before, after = plan.foot_reference(t - 1e-7), plan.foot_reference(t + 1e-7)
             np.testing.assert_allclose(before[0], after[0], atol=1e-5)
             np.testing.assert_allclose(before[1], after[1], atol=1e-3)
@@ -119,15 +120,15 @@ def test_balls_at_the_nominal_spots_are_kickable_straight_and_inwards(outward_de
 
 
 def test_wbosc_controllers_are_registered():
-    make_controller("stand", NaoKickEnv())  # loads the built-ins
+    make_controller("stand", NaoKickEnv(ball_obs="oracle", randomize=False).robot_spec)  # loads the built-ins
     assert {"stand", "wbosc-cmm", "wbosc-cp"} <= set(CONTROLLERS)
 
 
 def test_wbosc_kicks_a_ball_at_the_nominal_spot_straight_without_falling():
-    env = NaoKickEnv(noise="none")
-    ctrl = make_controller("wbosc-cmm", env)
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
+    ctrl = make_controller("wbosc-cmm", env.robot_spec)
     obs, info = env.reset(seed=0, options={"task": KickTask("right", np.array((0.27, -0.055)), 0.0, 1.0)})
-    ctrl.reset(obs, info)
+    ctrl.reset(obs)
     lifted = 0.0
     while True:
         obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
@@ -140,37 +141,47 @@ def test_wbosc_kicks_a_ball_at_the_nominal_spot_straight_without_falling():
     assert info["direction_error_deg"] < 10.0
 
 
-def test_the_first_plan_from_an_unseen_ball_is_remade_with_a_free_foot_choice_at_first_sight():
-    """With camera vision the ball estimate is empty at reset; the foot must follow the ball once it is seen
-    (keeping the guessed foot sent right-side balls to the left foot)."""
-    env = NaoKickEnv(noise="none")
-    ctrl = make_controller("wbosc-cmm", env)
-    obs, info = env.reset(seed=0, options={"task": KickTask("right", np.array((0.25, -0.07)), 0.0, 1.5)})
+def test_the_kick_waits_for_the_balls_first_sight_and_then_plans_it_with_a_free_foot_choice():
+    """With camera vision the ball estimate is empty at reset: the robot stands (the kick's weight shift has not
+    started) and looks where balls lie; the kick starts, with the foot of the ball's side, when it is seen."""
+    from nao_kick.controllers.wbosc_kick import WAITING_START
+
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
+    ctrl = make_controller("wbosc-cmm", env.robot_spec)
+    obs, _info = env.reset(seed=0, options={"task": KickTask("right", np.array((0.25, -0.07)), 0.0, 1.5)})
     blind = obs.copy()
     sl = {k: slice(*v) for k, v in env.observation_structure.items()}
     blind[sl["ball_visible"]] = 0.0
-    blind[sl["ball_position"]] = (0.25, 0.07)  # a stale estimate on the other side
-    ctrl.reset(blind, info)
-    assert ctrl.plan.foot == "left"
-    ctrl.act(obs)  # first sight of the ball on the right
-    assert ctrl.plan.foot == "right"
+    blind[sl["ball_position"]] = (0.0, 0.0)  # no estimate yet
+    ctrl.reset(blind)
+    assert ctrl.plan.t_start == WAITING_START
+    for _ in range(5):  # no sight: still standing, the plan not started
+        blind[sl["time"]] += env.dt
+        ctrl.act(blind)
+    assert ctrl.plan.t_start == WAITING_START and ctrl.references(float(blind[sl["time"]][0])).com_xy[1] == \
+        pytest.approx(0.5 * sum(ctrl._feet_start[f][1] for f in ("left", "right")), abs=1e-9)
+    seen = obs.copy()
+    seen[sl["time"]] = blind[sl["time"]]
+    ctrl.act(seen)  # first sight of the ball on the right
+    assert ctrl.plan.foot == "right" and ctrl.plan.t_start == pytest.approx(float(seen[sl["time"]][0]))
     np.testing.assert_allclose(ctrl.plan.ball_xy, (0.25, -0.07), atol=1e-6)
 
 
 @pytest.mark.parametrize(("field", "value", "match"), [
     ("strike_speed", 0.0, "strike_speed"), ("support_com_x", 0.2, "support_com_x"), ("balance", "zmp", "balance"),
     ("support_steps", ((0.1, 0.0),), "support_steps"), ("support_steps", ((0.0, -0.02),), "support_steps"),
+    ("torso_lean", 0.8, "torso_lean"),
 ])
 def test_bad_wbosc_configurations_name_the_field(field, value, match):
-    from controllers.wbosc_kick import WboscConfig
+    from nao_kick.controllers.wbosc_kick import WboscConfig
 
     with pytest.raises(ValueError, match=match):
         WboscConfig(**{field: value})
 
 
 def test_keyframe_mirror_is_an_involution_and_keeps_the_symmetric_home():
-    from controllers.keyframe import mirror
-    from nao_kick_env.action import HOME
+    from nao_kick.controllers.keyframe import mirror
+    from nao_kick.robot.action import HOME
 
     rng = np.random.default_rng(0)
     posture = HOME + rng.normal(0, 0.2, len(HOME))
@@ -179,11 +190,11 @@ def test_keyframe_mirror_is_an_involution_and_keeps_the_symmetric_home():
 
 
 def test_keyframe_kick_replays_open_loop_and_touches_the_nominal_ball():
-    env = NaoKickEnv(noise="none")
-    ctrl = make_controller("keyframe", env)
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
+    ctrl = make_controller("keyframe", env.robot_spec)
     spot = np.array((0.27, -0.055))  # the nominal right-foot spot the keyframes were recorded at
     obs, info = env.reset(seed=0, options={"task": KickTask("right", spot, 0.0, 2.5)})
-    ctrl.reset(obs, info)
+    ctrl.reset(obs)
     while True:
         obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
         if terminated or truncated:

@@ -7,7 +7,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from controllers.kick_calibration import KickCalibration, _kick_once, default_calibration_path
+from nao_kick.controllers.kick_calibration import (
+    DEFAULT_BALL_OFFSETS,
+    DEFAULT_SPEEDS,
+    KickCalibration,
+    default_calibration_path,
+)
 
 
 def _calibration() -> KickCalibration:
@@ -63,13 +68,14 @@ def test_round_trip(tmp_path):
 
 
 def test_the_controller_uses_its_timing_calibration_or_the_100_hz_one():
-    from controllers.wbosc_kick import WboscKickController
-    from nao_kick_env.kick_env import NaoKickEnv
-    from nao_kick_env.sim.timing import TIMING_PRESETS
+    from nao_kick.controllers.wbosc_kick import WboscKickController
+    from nao_kick.env.kick_env import NaoKickEnv
+    from nao_kick.robot.timing import TIMING_PRESETS
 
-    v6 = WboscKickController(NaoKickEnv(timing="v6"))
+    v6 = WboscKickController(NaoKickEnv(ball_obs="oracle", randomize=False, timing="v6").robot_spec)
     assert v6.calibration == KickCalibration.load(default_calibration_path("cmm", "v6"))
-    custom = WboscKickController(NaoKickEnv(timing=replace(TIMING_PRESETS["v5"], name="custom", command_delay=0)))
+    custom_timing = replace(TIMING_PRESETS["v5"], name="custom", command_delay=0)
+    custom = WboscKickController(NaoKickEnv(ball_obs="oracle", randomize=False, timing=custom_timing).robot_spec)
     assert custom.calibration == KickCalibration.load(default_calibration_path("cmm"))
 
 
@@ -77,10 +83,23 @@ def test_the_controller_uses_its_timing_calibration_or_the_100_hz_one():
 @pytest.mark.parametrize("timing", ["v5", "v6"])
 @pytest.mark.parametrize("balance", ["cmm", "cp"])
 def test_shipped_calibration_matches_the_simulator(balance, timing):
-    """Re-measure one grid point per foot: the shipped file must describe today's kick (re-run
-    ``nao-kick calibrate-kick [--timing v6]`` after changing the kick, the servos or the ball)."""
+    """Re-measure one grid point (both feet, every repeat, on the calibration's own seeds): the shipped file must
+    describe today's kick (re-run ``nao-kick calibrate-kick [--timing v6]`` after changing the kick, the servos
+    or the ball)."""
+    from nao_kick.calibration.kick import _kick_once, calibration_jobs
+
     cal = KickCalibration.load(default_calibration_path(balance, timing))
+    assert (tuple(cal.strike_speeds), tuple(cal.ball_offsets_x)) == (DEFAULT_SPEEDS, DEFAULT_BALL_OFFSETS)
     row, col = cal.ball_offsets_x.index(0.0), len(cal.strike_speeds) // 3
-    speed = cal.strike_speeds[col]
-    measured = np.mean([_kick_once((foot, 0.0, speed, balance, timing))[3] for foot in ("left", "right")])
+    jobs = [job for job in calibration_jobs(DEFAULT_SPEEDS, DEFAULT_BALL_OFFSETS, balance, timing,
+                                            cal.conditions["repeats"])
+            if job[1] == 0.0 and job[2] == cal.strike_speeds[col]]
+    measured = np.mean([_kick_once(job)[3] for job in jobs])
     assert measured == pytest.approx(cal.rest_distances[row][col], rel=1e-6)
+
+
+def test_speeds_that_fell_in_calibration_are_never_planned():
+    cal = replace(_calibration(), fall_rates=[[0.0, 0.2, 0.0, 0.5, 0.0], [0.0] * 5])  # 0.2: within MAX_FALL_RATE
+    assert cal.max_distance(-0.1) == pytest.approx(2.0)  # 3.0 and 4.0 m came from 1.6 and 2.0 m/s: 1.6 fell
+    assert cal.strike_speed(3.5, -0.1) == pytest.approx(1.2)
+    assert cal.strike_speed(0.9, 0.0) == pytest.approx(0.8)  # the other offset never fell

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
-from eval.metrics import aggregate
-from nao_kick_env.ball import rest_position, speed_for_distance
-from nao_kick_env.kick_metrics import KickTracker
-from nao_kick_env.scenario import KickScenario, KickTask
+from nao_kick.env.ball import rest_position, speed_for_distance
+from nao_kick.env.kick_metrics import KickTracker
+from nao_kick.env.scenario import KickScenario, KickTask
+from nao_kick.eval.metrics import aggregate, wilson_interval
 
 
 def _tracker(direction_deg=0.0, distance=2.0):
@@ -57,22 +59,50 @@ def test_touches_are_debounced_and_a_second_touch_voids():
     assert not tr.metrics(2.0 * np.array((1.0, 0.0)), False)["is_success"]
 
 
+def _row(success, fell, direction, speed, contact_time, contacts, moved=True, peak=8.0, final=2.0, rest=0.3):
+    return {"is_success": success, "fell": fell, "direction_error_deg": direction, "ball_speed_mps": speed,
+            "time_to_contact_s": contact_time, "ball_contacts": contacts, "ball_moved": moved,
+            "rest_distance_to_target_m": rest, "peak_tilt_deg": peak, "final_tilt_deg": final,
+            "physics_error": False}
+
+
 def test_aggregate():
-    rows = [
-        {"is_success": True, "fell": False, "direction_error_deg": 2.0, "ball_speed_mps": 1.5, "time_to_contact_s": 0.4,
-         "ball_contacts": 1, "physics_error": None},
-        {"is_success": False, "fell": True, "direction_error_deg": 180.0, "ball_speed_mps": 0.0,
-         "time_to_contact_s": None, "ball_contacts": 0, "physics_error": None},
-        {"is_success": False, "fell": False, "direction_error_deg": 6.0, "ball_speed_mps": 0.5,
-         "time_to_contact_s": 0.6, "ball_contacts": 2, "physics_error": None},
-    ]
+    nan = float("nan")
+    rows = [_row(True, False, 2.0, 1.5, 0.4, 1),
+            _row(False, True, nan, 0.0, nan, 0, moved=False, peak=60.0, final=60.0, rest=2.0),
+            _row(False, False, 6.0, 0.5, 0.6, 2, rest=0.5)]
     agg = aggregate(rows)
     assert agg["episodes"] == 3
     assert agg["success_rate"] == pytest.approx(1 / 3) and agg["fall_rate"] == pytest.approx(1 / 3)
-    assert agg["direction_error_deg_median"] == 4.0 and agg["ball_speed_mps_median"] == 1.0
-    assert agg["time_to_contact_s_median"] == 0.5
+    assert agg["direction_error_deg_median"] == 4.0 and agg["ball_speed_mps_median"] == 1.0  # moved / touched only
+    assert agg["direction_error_deg_p90"] == pytest.approx(5.6)
+    assert agg["time_to_contact_s_median"] == 0.5 and agg["rest_distance_to_target_m_median"] == 0.4
+    assert agg["peak_tilt_deg_median"] == 8.0 and agg["final_tilt_deg_median"] == 2.0
+    low, high = agg["success_rate_ci95"]
+    assert low < 1 / 3 < high
     with pytest.raises(ValueError):
         aggregate([])
+
+
+@pytest.mark.parametrize(("successes", "n", "low", "high"), [(0, 10, 0.0, 0.2775), (10, 10, 0.7225, 1.0),
+                                                             (5, 10, 0.2366, 0.7634), (75, 100, 0.6570, 0.8245)])
+def test_wilson_intervals_match_the_textbook_values(successes, n, low, high):
+    assert wilson_interval(successes, n) == pytest.approx((low, high), abs=1e-4)
+
+
+def test_the_success_rule_holds_the_torso_tilt_to_25_and_10_degrees():
+    for peak, final, success in ((24.0, 9.0, True), (26.0, 5.0, False), (20.0, 11.0, False)):
+        tr = _tracker(0.0, 2.0)
+        tr.update(0.1, True, np.zeros(2), tilt=peak)
+        tr.update(0.2, False, np.zeros(2), tilt=final)
+        m = tr.metrics(np.array((2.0, 0.0)), fell=False)
+        assert m["is_success"] is success and m["peak_tilt_deg"] == peak and m["final_tilt_deg"] == final
+
+
+def test_a_ball_that_did_not_move_has_no_direction():
+    m = _tracker().metrics(np.zeros(2), fell=False)
+    assert math.isnan(m["direction_error_deg"]) and math.isnan(m["direction_offset_deg"])
+    assert not m["ball_moved"] and not m["ball_touched"] and math.isnan(m["time_to_contact_s"])
 
 
 def test_scenario_draws_the_standard_ranges():

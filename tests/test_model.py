@@ -8,9 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from nao_kick_env.robot import nao_v5 as nao
-from nao_kick_env.robot.assets import SCENES, generated_files, load_mj_model, model_dir
-from nao_kick_env.robot.lola import LOLA_FSRS, LOLA_JOINTS
+from nao_kick.env.assets import SCENES, generated_files, load_mj_model, model_dir
+from nao_kick.robot import nao_v5 as nao
+from nao_kick.robot.lola import LOLA_FSRS, LOLA_JOINTS
 
 
 def test_total_mass_of_table_and_models():

@@ -13,9 +13,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from nao_kick_env.robot import nao_v5 as nao
-from nao_kick_env.robot.assets import load_mj_model
-from nao_kick_env.robot.urdf import urdf_xml
+from nao_kick.env.assets import load_mj_model
+from nao_kick.robot import nao_v5 as nao
+from nao_kick.robot.urdf import urdf_xml
 
 N_STATES = 24
 

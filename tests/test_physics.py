@@ -6,16 +6,16 @@ import mujoco
 import numpy as np
 import pytest
 
-from nao_kick_env.ball import ROLLING_DECELERATION, rest_position
-from nao_kick_env.kick_env import NaoKickEnv
-from nao_kick_env.robot import nao_v5 as nao
-from nao_kick_env.sensors.sensors import ENCODER_RESOLUTION, GRAVITY
-from nao_kick_env.sim.simulator import NaoSim
-from nao_kick_env.sim.timing import TIMING_PRESETS
+from nao_kick.env.ball import ROLLING_DECELERATION, rest_position
+from nao_kick.env.kick_env import NaoKickEnv
+from nao_kick.env.sensors.sensors import ENCODER_RESOLUTION, GRAVITY
+from nao_kick.env.sim.simulator import NaoSim
+from nao_kick.robot import nao_v5 as nao
+from nao_kick.robot.timing import TIMING_PRESETS
 
 
 def test_standing_ten_seconds_at_nominal_noise():
-    env = NaoKickEnv(noise="nominal", episode_duration_s=10.0)
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="nominal", max_episode_s=10.0)
     env.reset(seed=3)
     start = env.sim.torso_position()
     action = np.zeros(25, np.float32)
@@ -29,7 +29,7 @@ def test_standing_ten_seconds_at_nominal_noise():
 
 
 def test_zero_stiffness_collapses():
-    env = NaoKickEnv(noise="none", control_stiffness=True, episode_duration_s=3.0)
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none", control_stiffness=True, max_episode_s=3.0)
     env.reset(seed=0)
     start_z = env.sim.torso_position()[2]
     action = np.concatenate([np.zeros(25), -np.ones(25)]).astype(np.float32)  # stiffness 0
@@ -44,7 +44,7 @@ def test_zero_stiffness_collapses():
 
 
 def test_fsr_sum_is_body_weight_when_standing():
-    env = NaoKickEnv(noise="none")
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
     env.reset(seed=0)
     for _ in range(100):
         obs, *_ = env.step(np.zeros(25, np.float32))
@@ -99,7 +99,7 @@ def test_rest_position_model():
 
 @pytest.mark.parametrize("noise", ["none", "nominal", "harsh"])
 def test_encoder_readings_are_whole_counts(noise):
-    env = NaoKickEnv(noise=noise)
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise=noise)
     obs, _ = env.reset(seed=1)
     sl = slice(*env.observation_structure["joint_position"])
     readings = [obs[sl]]

@@ -6,11 +6,11 @@ import re
 
 import numpy as np
 
-from nao_kick_env.sensors import noise as noise_module
-from nao_kick_env.sensors.noise import NOISE_LEVELS
-from nao_kick_env.sensors.sensors import LOLA_ACCELEROMETER_SIGN, SensorModel, quantize_encoder, roll_pitch
-from nao_kick_env.sim.simulator import NaoSim
-from nao_kick_env.sim.timing import TIMING_PRESETS
+from nao_kick.env.sensors import noise as noise_module
+from nao_kick.env.sensors.noise import NOISE_LEVELS
+from nao_kick.env.sensors.sensors import LOLA_ACCELEROMETER_SIGN, SensorModel, quantize_encoder, roll_pitch
+from nao_kick.env.sim.simulator import NaoSim
+from nao_kick.robot.timing import TIMING_PRESETS
 
 
 def test_noise_table_in_docstring_matches_code():

@@ -6,11 +6,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from nao_kick_env.action import HOME
-from nao_kick_env.robot.lola import LOLA_JOINTS
-from nao_kick_env.sim.servo import GAINPRM_KD, GAINPRM_KP, STALL_TORQUE, torque_envelope
-from nao_kick_env.sim.simulator import NaoSim
-from nao_kick_env.sim.timing import TIMING_PRESETS
+from nao_kick.env.sim.servo import GAINPRM_KD, GAINPRM_KP, STALL_TORQUE, torque_envelope
+from nao_kick.env.sim.simulator import NaoSim
+from nao_kick.robot.action import HOME
+from nao_kick.robot.lola import LOLA_JOINTS
+from nao_kick.robot.timing import TIMING_PRESETS
 
 
 @pytest.fixture()
@@ -49,7 +49,7 @@ def test_torque_never_exceeds_envelope_under_bang_bang_commands(sim):
 def test_envelope_formula():
     omega = np.full(25, 2.0)
     lo, hi = torque_envelope(omega, 1.0)
-    from nao_kick_env.sim.servo import NO_LOAD_SPEED
+    from nao_kick.env.sim.servo import NO_LOAD_SPEED
     np.testing.assert_allclose(hi, STALL_TORQUE * (1 - 2.0 / NO_LOAD_SPEED))  # τ_stall·(1 − |ω|/ω₀) when driving
     np.testing.assert_allclose(lo, -STALL_TORQUE)  # braking: current limit
     lo0, hi0 = torque_envelope(omega, 0.0)

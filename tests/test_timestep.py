@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from bench.timestep_accuracy import run
-from nao_kick_env.sensors.sensors import ENCODER_RESOLUTION
-from nao_kick_env.sim.timing import PHYSICS_DT
+from nao_kick.bench.timestep_accuracy import run
+from nao_kick.env.sensors.sensors import ENCODER_RESOLUTION
+from nao_kick.robot.timing import PHYSICS_DT
 
 
 def test_500hz_is_as_accurate_as_the_sensors_resolve():

@@ -9,15 +9,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from bench.vision import VisionBench, collect, compare_with_model
-from nao_kick_env.kick_env import NaoKickEnv
-from nao_kick_env.rendering import make_renderer
-from nao_kick_env.robot import mjcf
-from nao_kick_env.vision.camera import default_cameras, sphere_from_image, sphere_image
-from nao_kick_env.vision.detector import Detection
-from nao_kick_env.vision.error_model import VisionErrorModel
-from nao_kick_env.vision.projection import ball_on_ground
-from nao_kick_env.vision.tracker import BallTracker
+from nao_kick.bench.vision import VisionBench, collect, compare_with_model
+from nao_kick.env import mjcf
+from nao_kick.env.kick_env import NaoKickEnv
+from nao_kick.env.rendering import make_renderer
+from nao_kick.env.vision.camera import default_cameras, sphere_from_image, sphere_image
+from nao_kick.env.vision.detector import Detection
+from nao_kick.env.vision.error_model import VisionErrorModel
+from nao_kick.env.vision.projection import ball_on_ground
+from nao_kick.env.vision.tracker import BallTracker
 
 
 @pytest.fixture(scope="module")
@@ -188,7 +188,7 @@ def test_vision_model_reproduces_vision_statistics():
 
 @pytest.mark.parametrize("mode", ["vision", "vision_model"])
 def test_env_vision_modes_track_the_ball(mode):
-    env = NaoKickEnv(ball_obs=mode, noise="nominal")
+    env = NaoKickEnv(randomize=False, ball_obs=mode, noise="nominal")
     obs, info = env.reset(seed=0)
     layout = env.observation_structure
     assert obs[slice(*layout["ball_visible"])][0] == 0.0  # nothing seen before the first frame arrives
@@ -201,20 +201,20 @@ def test_env_vision_modes_track_the_ball(mode):
 
 
 def test_camera_pose_estimate_follows_a_support_step():
-    """The WBOSC kick steps the support foot 2 cm forward first: once that foot carries the robot, the camera
-    pose comes from where it landed, not from where it stood at reset."""
-    from controllers import make_controller
-    from nao_kick_env.scenario import KickTask
-    from nao_kick_env.vision.projection import CameraPoseEstimator
+    """The WBOSC kick (configured to step) steps the support foot 2 cm forward first: once that foot carries the
+    robot, the camera pose comes from where it landed, not from where it stood at reset."""
+    from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+    from nao_kick.env.scenario import KickTask
+    from nao_kick.env.vision.projection import CameraPoseEstimator
 
-    env = NaoKickEnv(noise="none")
-    ctrl = make_controller("wbosc-cmm", env)
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
+    ctrl = WboscKickController(env.robot_spec, WboscConfig(support_steps=((0.02, 0.0), (-0.03, 0.0))))
     readings = []
     observe = env.ball_observer.observe
     env.ball_observer.observe = lambda reading: (readings.append(reading), observe(reading))[1]
-    obs, info = env.reset(seed=0, options={"task": KickTask("right", np.array((0.2775, -0.0849)),
-                                                            math.radians(19.6), 3.55)})
-    ctrl.reset(obs, info)
+    obs, _ = env.reset(seed=0, options={"task": KickTask("right", np.array((0.2441, -0.0502)),
+                                                         math.radians(-17.4), 1.88)})
+    ctrl.reset(obs)
     assert ctrl.step is not None
     while env.sim.time < ctrl.plan.t_lift + 0.05:  # stepped, weight moved onto the stepped foot, kick foot up
         obs, *_ = env.step(ctrl.act(obs))
@@ -225,7 +225,7 @@ def test_camera_pose_estimate_follows_a_support_step():
     frame = (env._robot_origin, env._robot_rot)
     stepped = 0 if ctrl.step.foot == "left" else 1
     true_foot = frame[1].T @ (env.sim.sole_positions()[stepped, :2] - frame[0])
-    np.testing.assert_allclose(pose._feet_ground[stepped, :2], true_foot, atol=0.003)
+    np.testing.assert_allclose(pose.estimator.ground_pose(stepped).translation[:2], true_foot, atol=0.003)
     site = env.sim.model.site(pose.cameras["bottom"].frame).id
     true_cam = frame[1].T @ (env.sim.data.site_xpos[site, :2] - frame[0])
     assert np.linalg.norm(pose.camera_pose("bottom").position[:2] - true_cam) < 0.005
@@ -243,8 +243,8 @@ def test_an_episode_seen_through_the_cameras_does_not_depend_on_the_one_before()
             rows.append(obs)
         return np.array(rows)
 
-    used = NaoKickEnv(noise="none", ball_obs="vision")
-    fresh = NaoKickEnv(noise="none", ball_obs="vision")
+    used = NaoKickEnv(randomize=False, noise="none", ball_obs="vision")
+    fresh = NaoKickEnv(randomize=False, noise="none", ball_obs="vision")
     try:
         used.reset(seed=5)
         used.ball_observer._alternate = "top"  # as the ball lost at the end of an episode can leave it

@@ -7,14 +7,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from controllers.balance import BALANCE_CONTROLLERS, capture_point
-from controllers.dynamics import NaoDynamics
-from controllers.interfaces import ServoGains, identify_servo_gains
-from controllers.tasks import ComTask, FrameTask, MomentumTask, OrientationTask, PostureTask, TaskError
-from controllers.wbosc import solve, support_jacobian
-from nao_kick_env.robot import nao_v5 as nao
-from nao_kick_env.robot.lola import LOLA_JOINTS
-from nao_kick_env.sim.servo import GAINPRM_KD, GAINPRM_KP
+from nao_kick.calibration.servos import identify_servo_gains
+from nao_kick.controllers.balance import BALANCE_CONTROLLERS, capture_point
+from nao_kick.controllers.interfaces import ServoGains
+from nao_kick.controllers.tasks import ComTask, FrameTask, MomentumTask, OrientationTask, PostureTask, TaskError
+from nao_kick.controllers.wbosc import solve, support_jacobian
+from nao_kick.env.sim.servo import GAINPRM_KD, GAINPRM_KP
+from nao_kick.robot import nao_v5 as nao
+from nao_kick.robot.dynamics import NaoDynamics
+from nao_kick.robot.lola import LOLA_JOINTS
 
 
 @pytest.fixture(scope="module")
@@ -167,7 +168,7 @@ def test_task_gains_are_validated(dyn):
 
 
 def test_servo_identification_recovers_the_servo_gains():
-    from nao_kick_env.robot.assets import load_mj_model
+    from nao_kick.env.assets import load_mj_model
 
     model = load_mj_model("scene")
     gains = identify_servo_gains()
@@ -180,7 +181,7 @@ def test_servo_identification_recovers_the_servo_gains():
 def test_integration_interface_tracks_a_sinusoid_without_growing():
     """The seed report's Fig. 3 experiment (shortened): the integration interface holds the amplitude and
     tracks better than the black box, whose error the seed report also saw accumulate."""
-    from bench.interface_tracking import track
+    from nao_kick.bench.interface_tracking import track
 
     integration, blackbox = track("integration", duration_s=12.0), track("blackbox", duration_s=12.0)
     for joint, row in integration.items():
@@ -193,7 +194,7 @@ def test_integration_interface_tracks_a_sinusoid_without_growing():
 def test_interface_experiment_full_length():
     """The seed report's Fig. 3 experiment at full length (20 s): the integration interface's amplitude does not
     grow. Slow (≈ 10 s); run with ``make test-slow``."""
-    from bench.interface_tracking import run
+    from nao_kick.bench.interface_tracking import run
 
     results = run(duration_s=20.0)["results"]
     for row in results["integration"].values():
@@ -204,7 +205,7 @@ def test_interface_experiment_full_length():
 @pytest.mark.slow
 def test_push_on_one_foot_balance_on_survives_where_balance_off_falls():
     """The seed report's balance experiment at 8 m/s (44 g ball, impulse ≤ 0.7 N·s), 10 seeds each."""
-    from bench.push import trial
+    from nao_kick.bench.push import trial
 
     on = [trial(8.0, True, seed) for seed in range(10)]
     off = [trial(8.0, False, seed) for seed in range(10)]

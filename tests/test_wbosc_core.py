@@ -6,19 +6,28 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import required
 
-from controllers import compiled
-from controllers.dynamics import NaoDynamics
-from controllers.estimation import StateEstimator
-from controllers.tasks import ComTask, FrameTask, MomentumTask, OrientationTask, PostureTask, Task
-from controllers.wbosc import solve
-from controllers.wbosc_kick import WboscConfig, WboscKickController
-from nao_kick_env.kick_env import NaoKickEnv
-from nao_kick_env.robot import nao_v5 as nao
-from nao_kick_env.robot.lola import LOLA_JOINTS
-from nao_kick_env.scenario import KickTask
+from nao_kick.controllers import compiled
+from nao_kick.controllers.tasks import ComTask, FrameTask, MomentumTask, OrientationTask, PostureTask, Task
+from nao_kick.controllers.wbosc import solve
+from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+from nao_kick.env.kick_env import NaoKickEnv
+from nao_kick.env.scenario import KickTask
+from nao_kick.robot import nao_v5 as nao
+from nao_kick.robot.dynamics import NaoDynamics
+from nao_kick.robot.estimation import StateEstimator
+from nao_kick.robot.lola import LOLA_JOINTS
 
-needs_core = pytest.mark.skipif(not compiled.available(), reason=f"compiled core not built: {compiled.IMPORT_ERROR}")
+needs_core = pytest.mark.skipif(not compiled.available() and not required("COMPILED"),
+                                reason=f"compiled core not built: {compiled.IMPORT_ERROR}")
+
+
+def test_the_compiled_core_is_built_where_it_is_required():
+    """CI (``NAO_KICK_REQUIRE_COMPILED=1`` where a compiler exists) fails here, not in silence, if it did not build."""
+    if not required("COMPILED"):
+        pytest.skip("NAO_KICK_REQUIRE_COMPILED is not set")
+    assert compiled.available(), f"the compiled WBOSC core did not build: {compiled.IMPORT_ERROR}"
 
 
 @pytest.fixture(scope="module")
@@ -124,61 +133,73 @@ def test_core_solve_rejects_malformed_tasks(dyn, core):
 
 @needs_core
 def test_core_estimator_follows_the_python_estimator_through_a_support_change(dyn, core):
-    env = NaoKickEnv(noise="nominal", episode_duration_s=1.0)
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="nominal", max_episode_s=1.0)
     slices = {k: slice(*v) for k, v in env.observation_structure.items()}
     obs, _ = env.reset(seed=4)
     reference, mirror = StateEstimator(NaoDynamics(), env.dt), compiled.CompiledEstimator(core)
     for estimator in (reference, mirror):
-        estimator.set_support(0)
-        estimator.reset(obs[slices["joint_position"]].astype(float), obs[slices["torso_angles"]].astype(float))
+        estimator.reset(*(obs[slices[n]].astype(float) for n in ("joint_position", "torso_angles", "fsr")))
     rng = np.random.default_rng(5)
-    for k in range(40):
+    supports = set()
+    for k in range(60):
         obs, *_ = env.step(rng.uniform(-0.05, 0.05, env.action_space.shape).astype(np.float32))
-        readings = [obs[slices[n]].astype(float) for n in ("joint_position", "gyroscope", "torso_angles")]
-        if k == 20:  # the right foot takes over
-            reference.set_support(1)
-            mirror.set_support(1)
+        readings = [obs[slices[n]].astype(float) for n in ("joint_position", "gyroscope", "torso_angles", "fsr")]
+        if 20 <= k < 40:  # the FSRs say: the right foot carries, the left one is up (a touch-down follows)
+            readings[3] = np.concatenate((np.zeros(4), np.full(4, 1.3)))
         q_ref, v_ref = reference.update(*readings)
         q, v = mirror.update(*readings)
         np.testing.assert_allclose(q, q_ref, atol=1e-12)
         np.testing.assert_allclose(v, v_ref, atol=1e-9)
-    assert mirror.support == 1
+        assert mirror.down == reference.down and mirror.support == reference.support
+        supports.add(reference.support)
+        for foot in (0, 1):
+            np.testing.assert_allclose(mirror.ground_pose(foot).homogeneous, reference.ground_pose(foot).homogeneous,
+                                       atol=1e-12)
+    assert supports == {0, 1}
     env.close()
 
 
-# (timing, stiffness actions, config): every branch of the compiled cycle. The torso task goes without the balance
-# task: with it the two are nearly dependent (roll/pitch of the torso vs. the angular momentum), and their
-# damped inverses differ between the backends by ~1e-5 of the torque (NaoCore.solve itself, not the cycle)
-CYCLE_VARIANTS = {"cmm-blackbox": ("v5", False, {}),
-                  "cp-integration-v6-stiffness": ("v6", True, {"balance": "cp", "interface": "integration"}),
-                  "foot-above-balance": ("v5", False, {"balance_first": False}),
-                  "torso-without-balance": ("v5", False, {"torso_gains": (20.0, 6.0), "torso_below_kick": True,
-                                                          "balance_enabled": False}),
-                  "oracle-state": ("v5", False, {"oracle_state": True})}
+# (timing, stiffness actions, ball observation, config): every branch of the compiled cycle
+CYCLE_VARIANTS = {"cmm-blackbox": ("v5", False, "oracle", {}),
+                  "cp-integration-v6-stiffness": ("v6", True, "oracle", {"balance": "cp", "interface": "integration"}),
+                  "foot-above-balance": ("v5", False, "oracle", {"balance_first": False}),
+                  "torso-below-kick-without-balance": ("v5", False, "oracle", {"torso_below_kick": True,
+                                                                               "balance_enabled": False}),
+                  "no-torso-task": ("v5", False, "oracle", {"torso_gains": None}),
+                  "vision-model-support-steps": ("v5", False, "vision_model",
+                                                 {"support_steps": ((0.02, 0.0), (-0.03, 0.0))})}
 
 
 @needs_core
 @pytest.mark.parametrize("variant", list(CYCLE_VARIANTS))
-def test_compiled_and_python_controllers_command_the_same_kick(variant):
-    timing, stiffness, settings = CYCLE_VARIANTS[variant]
-    actions, failures = {}, {}
-    for backend in ("python", "compiled"):
-        env = NaoKickEnv(timing=timing, noise="nominal", control_stiffness=stiffness, episode_duration_s=1.5)
-        ctrl = WboscKickController(env, WboscConfig(backend=backend, **settings))
-        assert ctrl.backend == backend and (ctrl.cycle is not None) == (backend == "compiled")
-        obs, info = env.reset(seed=6, options={"task": KickTask("right", np.array((0.27, -0.055)), 0.0, 1.5)})
-        ctrl.reset(obs, info)
-        actions[backend] = []
-        for _ in range(round(1.2 / env.dt)):  # weight shift, lift and the swing's start: double and single support
-            action = ctrl.act(obs)
-            actions[backend].append(action)
-            obs, *_ = env.step(action)
-        failures[backend] = ctrl.failures
-        env.close()
-    compiled_actions, python_actions = np.array(actions["compiled"]), np.array(actions["python"])
-    assert compiled_actions.dtype == np.float32 and compiled_actions.shape == python_actions.shape
-    np.testing.assert_allclose(compiled_actions, python_actions, atol=1e-5)
-    assert failures["compiled"] == failures["python"] == 0
+def test_compiled_and_python_controllers_command_the_same_kick_through_contact_to_the_end(variant):
+    """Both backends read the same observations for a whole episode (randomized robot, nominal noise: the plan
+    waits for touchdowns, the feet's contacts change) — the weight shift, the swing, the ball's contact, the
+    put-down and the standing after — and command the same actions."""
+    timing, stiffness, ball_obs, settings = CYCLE_VARIANTS[variant]
+    env = NaoKickEnv(ball_obs=ball_obs, randomize=True, timing=timing, noise="nominal", control_stiffness=stiffness,
+                     max_episode_s=4.5)
+    python, mirror = (WboscKickController(env.robot_spec, WboscConfig(backend=b, **settings))
+                      for b in ("python", "compiled"))
+    assert python.backend == "python" and mirror.backend == "compiled" and mirror.cycle is not None
+    obs, _ = env.reset(seed=6, options={"task": KickTask("right", np.array((0.25, -0.06)), 0.1, 2.0)})
+    python.reset(obs)
+    mirror.reset(obs)
+    worst, steps = 0.0, 0
+    while True:
+        reference, action = python.act(obs), mirror.act(obs)
+        assert action.dtype == np.float32 and action.shape == reference.shape
+        worst = max(worst, float(np.abs(action - reference).max()))
+        assert mirror.plan_delay == pytest.approx(python.plan_delay, abs=1e-12)
+        obs, _, terminated, truncated, info = env.step(reference)
+        steps += 1
+        if terminated or truncated:
+            break
+    assert worst < 1e-5
+    if python.config.balance_enabled:  # (without balance the robot falls during the kick)
+        assert info["ball_contacts"] >= 1 and steps * env.dt > python.plan.t_done  # through contact, past the plan
+    assert mirror.failures == python.failures == 0
+    env.close()
 
 
 # kicks whose plans cover a support step and a turned kick (ball position [m], direction [rad], distance [m])
@@ -190,10 +211,10 @@ REFERENCE_KICKS = {"straight": ((0.27, -0.055), 0.0, 1.5), "turned": ((0.25, 0.0
 @pytest.mark.parametrize("kick", list(REFERENCE_KICKS))
 def test_compiled_cycle_references_equal_the_python_references(kick):
     ball, direction, distance = REFERENCE_KICKS[kick]
-    env = NaoKickEnv(noise="none", episode_duration_s=1.0)
-    ctrl = WboscKickController(env, WboscConfig(backend="compiled"))
-    obs, info = env.reset(seed=0, options={"task": KickTask("right", np.array(ball), direction, distance)})
-    ctrl.reset(obs, info)
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none", max_episode_s=1.0)
+    ctrl = WboscKickController(env.robot_spec, WboscConfig(backend="compiled", support_steps=((0.02, 0.0),)))
+    obs, _info = env.reset(seed=0, options={"task": KickTask("right", np.array(ball), direction, distance)})
+    ctrl.reset(obs)
     assert (ctrl.step is not None) == kick.endswith("support-step")
     assert (abs(ctrl.plan.direction) > 0.2) == kick.startswith("turned")
     sides = ("left", "right")
@@ -211,6 +232,7 @@ def test_compiled_cycle_references_equal_the_python_references(kick):
             for got, want in ((mirror.p, python.p), (mirror.v, python.v), (mirror.a, python.a)):
                 np.testing.assert_allclose(got, want, atol=1e-9)
             assert (mirror.yaw, mirror.yaw_rate) == pytest.approx((python.yaw, python.yaw_rate), abs=1e-12)
+        assert mirror.torso_pitch == pytest.approx(python.torso_pitch, abs=1e-12)
     # every stage was compared: double support, the kick foot lifted, swinging, and the stepping foot if any
     assert {(False, False), (True, False), (True, True)} <= {p[:2] for p in phases}
     if ctrl.step is not None:
@@ -245,10 +267,10 @@ def test_a_missing_core_is_reported_with_the_way_out(dyn, monkeypatch):
 
 @needs_core
 def test_compiled_cycle_replay_repeats_the_last_solve_at_its_state():
-    env = NaoKickEnv(noise="nominal", episode_duration_s=1.5)
-    ctrl = WboscKickController(env, WboscConfig(backend="compiled"))
-    obs, info = env.reset(seed=2, options={"task": KickTask("right", np.array((0.27, -0.055)), 0.0, 1.5)})
-    ctrl.reset(obs, info)
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="nominal", max_episode_s=1.5)
+    ctrl = WboscKickController(env.robot_spec, WboscConfig(backend="compiled"))
+    obs, _info = env.reset(seed=2, options={"task": KickTask("right", np.array((0.27, -0.055)), 0.0, 1.5)})
+    ctrl.reset(obs)
     for _ in range(round(1.0 / env.dt)):  # into single support
         obs, *_ = env.step(ctrl.act(obs))
     assert ctrl.plan.single_support(float(obs[env.observation_structure["time"][0]]) - env.dt)
@@ -257,7 +279,7 @@ def test_compiled_cycle_replay_repeats_the_last_solve_at_its_state():
     ctrl.core.update(q + 0.01 * (q != 0), v + 0.1)  # somewhere else, so the replay has to restore the state
     ctrl.cycle.replay()
     np.testing.assert_array_equal(ctrl.core.q, q)
-    assert len(ctrl.core.task_torques) == len(torques) == 3  # balance, kick foot, posture
+    assert len(ctrl.core.task_torques) == len(torques) == 4  # balance, torso, kick foot, posture
     for got, want in zip(ctrl.core.task_torques, torques, strict=True):
         np.testing.assert_array_equal(got, want)
     env.close()

@@ -1,5 +1,5 @@
 """The kick evaluation: run a controller over seeded episodes and aggregate the kick metrics."""
 
-from eval.runner import EvalConfig, EvalResult, evaluate
+from nao_kick.eval.runner import EvalConfig, EvalResult, evaluate
 
 __all__ = ["EvalConfig", "EvalResult", "evaluate"]

@@ -1,14 +1,15 @@
-"""Run a controller on ``NaoKick-v0`` over seeded episodes, in parallel processes when asked.
+"""Run a controller on ``NaoKick-v1`` over seeded episodes, in parallel processes when asked.
 
-Episode ``i`` uses seed ``seed + i``, so a run is reproducible and any episode can be replayed alone.
+Episode ``i`` uses seed ``seed + i``, so a run is reproducible and any episode can be replayed alone. The
+default conditions are v1's: nominal sensor noise, the ball seen through the rendered cameras, a randomized
+robot. A record holds every episode's row, the aggregate (rates with Wilson 95 % intervals), the whole env
+configuration, the controller's backend and the provenance (commit, versions, model and calibration hashes).
 """
 
 from __future__ import annotations
 
 import math
 import multiprocessing
-import os
-import platform
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
@@ -16,27 +17,28 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from controllers import make_controller
-from eval.metrics import aggregate
-from nao_kick_env.jsonio import write_json_atomic
-from nao_kick_env.kick_env import NaoKickEnv
+from nao_kick.controllers import make_controller
+from nao_kick.env.kick_env import NaoKickEnv
+from nao_kick.env.kick_metrics import METRIC_KEYS
+from nao_kick.eval.metrics import aggregate
+from nao_kick.eval.provenance import provenance
+from nao_kick.jsonio import write_json_atomic
 
-EPISODE_KEYS = ("seed", "foot", "ball_x_m", "ball_y_m", "target_direction_deg", "target_distance_m", "is_success",
-                "direction_error_deg", "ball_speed_mps", "ball_travel_m", "rest_distance_to_target_m", "fell",
-                "time_to_contact_s", "ball_contacts", "steps", "return", "physics_error")
+TASK_KEYS = ("seed", "foot", "ball_x_m", "ball_y_m", "target_direction_deg", "target_distance_m")
+EPISODE_KEYS = (*TASK_KEYS, *METRIC_KEYS, "steps", "duration_s", "return", "physics_error")
 
 
 @dataclass(frozen=True)
 class EvalConfig:
-    """What to evaluate and under which conditions."""
+    """What to evaluate and under which conditions (the defaults are v1's)."""
 
     controller: str = "stand"
     episodes: int = 10
     seed: int = 0
     noise: str = "nominal"
-    ball_obs: str = "oracle"
+    ball_obs: str = "vision"
     timing: str = "v5"
-    randomize: bool = False
+    randomize: bool = True
     workers: int = 1
 
     def __post_init__(self) -> None:
@@ -56,11 +58,14 @@ class EvalResult:
     aggregate: dict
     wall_time_s: float
     complete: bool = True
-    machine: dict = field(default_factory=lambda: {"python": platform.python_version(), "cpus": os.cpu_count()})
+    env_config: dict = field(default_factory=dict)
+    backend: str | None = None  # the WBOSC's backend ("compiled" | "python"), None for other controllers
+    provenance: dict = field(default_factory=provenance)
 
     def to_json(self) -> dict:
         return {"config": asdict(self.config), "aggregate": self.aggregate, "episodes": self.episodes,
-                "wall_time_s": self.wall_time_s, "complete": self.complete, "machine": self.machine}
+                "wall_time_s": self.wall_time_s, "complete": self.complete, "env": self.env_config,
+                "backend": self.backend, "provenance": self.provenance}
 
     def write_json(self, path: Path) -> None:
         """Write atomically (a partial file never replaces a good one)."""
@@ -72,9 +77,9 @@ def run_episode(config: EvalConfig, seed: int, env: NaoKickEnv | None = None) ->
     own_env = env is None
     env = env or config.make_env()
     try:
-        controller = make_controller(config.controller, env)
+        controller = make_controller(config.controller, env.robot_spec)
         obs, info = env.reset(seed=seed)
-        controller.reset(obs, info)
+        controller.reset(obs)
         task = env.task
         total, steps, last = 0.0, 0, info
         while True:
@@ -84,15 +89,14 @@ def run_episode(config: EvalConfig, seed: int, env: NaoKickEnv | None = None) ->
             if terminated or truncated:
                 break
         row = {"seed": seed, "foot": task.foot, "ball_x_m": float(task.ball_xy[0]), "ball_y_m": float(task.ball_xy[1]),
-               "target_direction_deg": math.degrees(task.direction),
-               "target_distance_m": task.distance, "steps": steps, "return": total,
-               "physics_error": last.get("physics_error")}
-        if row["physics_error"] is None:
-            row.update({k: last[k] for k in EPISODE_KEYS if k in last})
+               "target_direction_deg": math.degrees(task.direction), "target_distance_m": task.distance,
+               "steps": steps, "duration_s": steps * env.dt, "return": total, "physics_error": last["physics_error"]}
+        if last["physics_error"]:  # no metrics after a physics failure: the episode counts as failed
+            row.update({k: math.nan for k in METRIC_KEYS})
+            row.update({"is_success": False, "fell": False, "ball_contacts": 0, "ball_touched": False,
+                        "ball_moved": False})
         else:
-            row.update({"is_success": False, "direction_error_deg": None, "ball_speed_mps": None, "ball_travel_m": None,
-                        "rest_distance_to_target_m": None, "fell": False, "time_to_contact_s": None,
-                        "ball_contacts": 0})
+            row.update({k: last[k] for k in METRIC_KEYS})
         return {k: row[k] for k in EPISODE_KEYS}
     finally:
         if own_env:
@@ -113,9 +117,21 @@ def _run_in_worker(seed: int) -> dict:
     return run_episode(config, seed, env)
 
 
+def describe(config: EvalConfig) -> tuple[dict, str | None]:
+    """The env's whole configuration and the controller's backend, checking both build (before workers
+    start: a bad argument fails at once)."""
+    env = config.make_env()
+    try:
+        controller = make_controller(config.controller, env.robot_spec)
+        return env.config(), getattr(controller, "backend", None)
+    finally:
+        env.close()
+
+
 def evaluate(config: EvalConfig, progress: bool = True) -> EvalResult:
     """Run ``config.episodes`` episodes; Ctrl-C keeps the finished ones (``complete`` is then False)."""
     start = time.perf_counter()
+    env_config, backend = describe(config)
     seeds = [config.seed + i for i in range(config.episodes)]
     rows: list[dict] = []
     complete = True
@@ -143,4 +159,4 @@ def evaluate(config: EvalConfig, progress: bool = True) -> EvalResult:
     if not rows:
         raise RuntimeError("evaluation interrupted before any episode finished")
     rows.sort(key=lambda r: r["seed"])
-    return EvalResult(config, rows, aggregate(rows), time.perf_counter() - start, complete)
+    return EvalResult(config, rows, aggregate(rows), time.perf_counter() - start, complete, env_config, backend)

@@ -1,0 +1,91 @@
+"""The robot's one state estimator: feet contacts and the support foot from the FSRs, for the controllers and the
+camera pose alike; the kick follows the sensed touchdown, early or late, not the plan's clock."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nao_kick.controllers import make_controller
+from nao_kick.env.kick_env import NaoKickEnv
+from nao_kick.env.scenario import KickTask
+from nao_kick.env.vision.camera import default_cameras
+from nao_kick.env.vision.projection import CameraPoseEstimator
+from nao_kick.robot.action import HOME
+from nao_kick.robot.dynamics import NaoDynamics
+from nao_kick.robot.estimation import LIFTOFF_KG, TOUCHDOWN_KG, StateEstimator
+
+ZERO_ANGLES = np.zeros(2)
+
+
+def _fsr(left_kg: float, right_kg: float) -> np.ndarray:
+    return np.array([left_kg / 4] * 4 + [right_kg / 4] * 4)
+
+
+def test_contacts_and_support_follow_the_fsrs_with_hysteresis():
+    est = StateEstimator(NaoDynamics(), 0.01)
+    est.reset(HOME, ZERO_ANGLES, _fsr(2.7, 2.6))
+    assert est.down == [True, True] and est.support == 0
+    est.update_pose(HOME, ZERO_ANGLES, _fsr(5.2, 0.5 * (TOUCHDOWN_KG + LIFTOFF_KG)))  # between the thresholds
+    assert est.down == [True, True]  # still down: lift-off needs less than LIFTOFF_KG
+    est.update_pose(HOME, ZERO_ANGLES, _fsr(5.3, 0.0))
+    assert est.down == [True, False] and est.support == 0
+    est.update_pose(HOME, ZERO_ANGLES, _fsr(5.0, 0.5 * (TOUCHDOWN_KG + LIFTOFF_KG)))
+    assert est.down == [True, False]  # not down yet: touch-down needs more than TOUCHDOWN_KG
+    est.update_pose(HOME, ZERO_ANGLES, _fsr(1.5, 3.8))  # the right foot down and carrying 72 %
+    assert est.down == [True, True] and est.support == 1
+
+
+def test_a_foot_that_touches_down_stands_where_it_touched():
+    est = StateEstimator(NaoDynamics(), 0.01)
+    est.reset(HOME, ZERO_ANGLES, _fsr(2.7, 2.6))
+    start = est.ground_pose(1).translation.copy()
+    est.update_pose(HOME, ZERO_ANGLES, _fsr(5.3, 0.0))  # the right foot lifts …
+    moved = HOME.copy()
+    moved[[13, 14]] += (0.05, -0.2)  # … and is put down elsewhere (RHipRoll, RHipPitch: outboard and forward)
+    est.update_pose(moved, ZERO_ANGLES, _fsr(5.3, 0.0))
+    np.testing.assert_array_equal(est.ground_pose(1).translation, start)  # in the air: not placed yet
+    est.update_pose(moved, ZERO_ANGLES, _fsr(4.0, 1.3))  # touch-down
+    placed = est.ground_pose(1).translation
+    assert placed[2] == 0.0 and placed[0] > start[0] + 0.02 and abs(placed[1] - start[1]) > 0.005
+
+
+def test_the_camera_pose_comes_from_the_same_estimator():
+    assert isinstance(CameraPoseEstimator(default_cameras()).estimator, StateEstimator)
+
+
+def _kick_with_edited_fsrs(window, load_kg: float) -> tuple[object, list[float], bool]:
+    """The nominal right-foot kick (noise off) with the kick foot's FSR readings set to ``load_kg`` over the
+    episode times ``window(plan)`` = (start, stop) [s]; returns the plan, the plan's delay at each cycle, fell."""
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none", max_episode_s=5.0)
+    ctrl = make_controller("wbosc-cmm", env.robot_spec)
+    obs, _ = env.reset(seed=0, options={"task": KickTask("right", np.array((0.27, -0.055)), 0.0, 1.5)})
+    ctrl.reset(obs)
+    plan = ctrl.plan
+    start, stop = window(plan)
+    right_fsrs = slice(env.observation_structure["fsr"][0] + 4, env.observation_structure["fsr"][1])
+    delays, k = [], 0
+    while True:
+        if start <= k * env.dt < stop:
+            obs = obs.copy()
+            obs[right_fsrs] = load_kg / 4
+        obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
+        delays.append(ctrl.plan_delay)
+        k += 1
+        if terminated or truncated:
+            return plan, delays, info["fell"]
+
+
+def test_a_late_touchdown_holds_the_plan_until_the_fsrs_feel_the_foot():
+    _, reference, _ = _kick_with_edited_fsrs(lambda plan: (0.0, 0.0), 0.0)
+    late = 0.3  # [s] the FSRs feel nothing until this long after the planned end of single support
+    _plan, delays, fell = _kick_with_edited_fsrs(lambda plan: (plan.t_recovered, plan.t_placed + late), 0.0)
+    assert not fell
+    assert max(delays) == pytest.approx(max(0.0, max(reference)) + late, abs=0.03)  # it waited for the touchdown
+
+
+def test_an_early_touchdown_skips_to_the_settling():
+    early = 0.05  # [s] the FSRs feel the foot this long into its put-down
+    plan, delays, fell = _kick_with_edited_fsrs(lambda plan: (plan.t_recovered + early, plan.t_landed), 1.0)
+    assert not fell
+    assert min(delays) == pytest.approx(-(plan.t_landed - plan.t_recovered - early), abs=0.02)  # jumped ahead
