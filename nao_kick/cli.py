@@ -162,6 +162,8 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     from nao_kick.calibration.kick import calibrate_kick
     from nao_kick.controllers.kick_calibration import DEFAULT_SPEEDS, default_calibration_path
 
+    if args.out is not None and len(args.balance) > 1:
+        raise ValueError("calibrate-kick --out writes one file: name one --balance")
     for balance in args.balance:
         cal = calibrate_kick(tuple(args.speeds or DEFAULT_SPEEDS), balance=balance, timing=args.timing,
                              repeats=args.repeats, workers=args.workers)

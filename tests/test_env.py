@@ -105,8 +105,10 @@ def test_physics_blow_up_ends_episode_with_physics_error(cycles_before):
         env.step(np.zeros(25, np.float32))
     env.sim.data.qvel[:] = 1e30  # a state MuJoCo rejects
     obs, reward, terminated, truncated, info = env.step(np.zeros(25, np.float32))
-    assert terminated and not truncated and reward == 0.0
+    assert terminated and not truncated and reward == -env.reward_weights["fall"]  # a lost state costs a fall
     assert info["physics_error"] is True and "MuJoCo warning" in info["physics_error_message"]
+    assert set(METRIC_KEYS) <= set(info) and not info["is_success"]  # the full record, failed
+    assert {f"reward_{k}" for k in env.reward_weights} <= set(info)
     assert np.isfinite(obs).all()
     env.reset(seed=1)  # the env is usable again
     _, _, terminated, _, info = env.step(np.zeros(25, np.float32))

@@ -60,6 +60,25 @@ def test_without_a_kick_the_episode_runs_to_the_cap():
     assert not terminated and steps == round(1.5 / env.dt) and info["ball_contacts"] == 0
 
 
+def test_a_touch_while_standing_still_ends_the_episode_only_a_still_second_after_it():
+    """A ball rolled into the feet of a robot that stands still all along: the touch starts the 1 s, not the
+    robot's stillness before it."""
+    env = _oracle_env(noise="none")
+    controller = make_controller("stand", env.robot_spec)
+    obs, _ = env.reset(seed=0, options={"task": KickTask("right", np.array((0.6, -0.055)), 0.0, 2.0)})
+    controller.reset(obs)
+    ball = env._robot_origin + env._robot_rot @ np.array((0.6, -0.055))
+    env.sim.place_ball(ball, env._robot_rot @ np.array((-1.0, 0.0)))  # rolling back at the right foot
+    steps = 0
+    while True:
+        _, _, terminated, truncated, info = env.step(controller.act(obs))
+        steps += 1
+        if terminated or truncated:
+            break
+    assert terminated and info["ball_contacts"] >= 1 and not info["fell"]
+    assert steps * env.dt >= info["time_to_contact_s"] + STILL_S - 1e-9
+
+
 class _StandThenCollapse:
     """Stands stiff, then sets every stiffness to 0 at ``at_s``: a robot that falls after a kick's old 3 s."""
 

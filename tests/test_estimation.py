@@ -50,6 +50,21 @@ def test_a_foot_that_touches_down_stands_where_it_touched():
     assert placed[2] == 0.0 and placed[0] > start[0] + 0.02 and abs(placed[1] - start[1]) > 0.005
 
 
+def test_frame_poses_are_the_same_after_a_full_update_and_a_pose_update():
+    dyn = NaoDynamics()
+    full, pose_only = StateEstimator(dyn, 0.01), StateEstimator(NaoDynamics(), 0.01)
+    for est in (full, pose_only):
+        est.reset(HOME, ZERO_ANGLES, _fsr(2.7, 2.6))
+    bent = HOME.copy()
+    bent[[9, 10]] += (-0.1, 0.2)  # LHipPitch, LKneePitch
+    full.update(bent, np.zeros(3), np.array((0.01, -0.02)), _fsr(5.3, 0.0))
+    pose_only.update_pose(bent, np.array((0.01, -0.02)), _fsr(5.3, 0.0))
+    for frame in ("l_sole", "r_sole", "CameraBottom_frame", "torso"):
+        f = dyn.frame_id(frame)
+        np.testing.assert_allclose(full.frame_pose(f).homogeneous, pose_only.frame_pose(f).homogeneous, atol=1e-12)
+    assert full.frame_pose(dyn.frame_id("l_sole")).translation[2] == pytest.approx(0.0, abs=1e-12)  # the support
+
+
 def test_the_camera_pose_comes_from_the_same_estimator():
     assert isinstance(CameraPoseEstimator(default_cameras()).estimator, StateEstimator)
 

@@ -1,10 +1,10 @@
 """``nao-kick calibrate-kick``: measure the WBOSC kick's rest distance per strike speed and ball offset, and
 each foot's mean direction offset (``nao_kick.controllers.kick_calibration`` describes the file).
 
-Measured under the conditions the kick meets in evaluation, on seeds no evaluation uses: v1's randomized robot
-(``DomainRandomization`` defaults), nominal sensor noise and the ``vision_model`` ball, every grid point
-kicked ``repeats`` times with each foot on seeds from ``CALIBRATION_SEED`` (each kick its own robot, noise and
-ball error); the rest distance is the mean over those kicks, the ball's simulated rest point.
+Measured under v1's conditions, on seeds no evaluation uses: the randomized robot (``DomainRandomization``
+defaults), nominal sensor noise and the ``vision_model`` ball (the rendered vision's fitted error model, fast),
+every grid point kicked ``repeats`` times with each foot on seeds from ``CALIBRATION_SEED`` (each kick its own
+robot, noise and ball error); the rest distance is the mean over those kicks, the ball's simulated rest point.
 """
 
 from __future__ import annotations

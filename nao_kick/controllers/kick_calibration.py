@@ -54,7 +54,7 @@ class KickCalibration:
 
     def _usable(self, k: int) -> int:
         """How many of the strike speeds (from the slowest) offset ``k`` may use: those below the first at which
-        more than ``MAX_FALL_RATE`` of the calibration kicks fell."""
+        more than ``MAX_FALL_RATE`` of the calibration kicks fell — the slowest always (a kick needs a speed)."""
         if self.fall_rates is None:
             return len(self.strike_speeds)
         falls = np.flatnonzero(np.asarray(self.fall_rates[k]) > MAX_FALL_RATE)

@@ -152,7 +152,7 @@ class NaoCore {
     support_ = loads[0] >= loads[1] ? 0 : 1;
   }
 
-  void estimator_set_support(int foot) {
+  void estimator_set_support(int foot) {  // (one support variable: the contacts' and the estimate's)
     if (foot == support_) return;
     put_down(foot);
     support_ = foot;

@@ -1,7 +1,7 @@
 """Where a rolling SPL ball comes to rest: the rolling model (a prediction) and the ball-only simulation.
 
 A rolling ball on the carpet decelerates at a constant ``ROLLING_DECELERATION`` (MuJoCo rolling friction
-tuned to it; tests/test_ball.py measures it in the simulation). To reach a target ``d`` metres away the ball
+tuned to it; tests/test_physics.py measures it in the simulation). To reach a target ``d`` metres away the ball
 needs v = √(2·a·d) at the start: 1.55 m/s for 4 m.
 """
 
@@ -39,7 +39,7 @@ class BallRollout:
     The robot's episode ends before a kicked ball stops (a 4 m kick rolls ≈ 5 s); stepping the ball alone
     finishes its roll for ≈ 10 µs per physics step. The full and the ball-only simulation are the same
     physics as long as the robot does not touch the ball again (the ball's contacts with the floor and the
-    goals are its only constraints; tests/test_physics.py compares the two to ≤ 1 cm). The model's ball mass,
+    goals are its only constraints; tests/test_episode.py compares the two to ≤ 1 cm). The model's ball mass,
     ball and field friction and time step are copied from the full simulation (domain randomization
     changes them)."""
 

@@ -119,9 +119,11 @@ class NaoKickEnv(gym.Env, EzPickle):
 
     ## Episode End
     Terminates when the robot falls (torso below ``fall_height`` or tilted beyond ``fall_tilt_deg``), when the
-    physics fails (``info["physics_error"]``), or when the kick is over: the ball has been touched and the
-    robot has since stood still for ``still_s`` (torso slower than 0.05 m/s and 0.25 rad/s, both feet loaded,
-    no foot put down) after its last foot placement. Truncates at ``max_episode_s``. At the last step the
+    physics fails (``info["physics_error"]``: the episode fails and costs the fall penalty), or when the kick is
+    over: the ball has been touched and the robot has since stood still for ``still_s`` (torso slower than
+    0.1 m/s and 0.5 rad/s, both feet loaded, no foot put down) after its last foot placement. Truncates at
+    ``max_episode_s`` (through ``gym.make`` also at ``spec.max_episode_steps`` = 800: pass ``max_episode_steps``
+    with a longer ``max_episode_s``). At the last step the
     ball's roll is simulated to its end (the ball alone, ``BallRollout``) and the metrics use that rest point.
     Kick metrics are in ``info`` at every step (``nao_kick.env.kick_metrics``: ``is_success``,
     ``direction_error_deg``, ``direction_offset_deg`` (+ = left of the target), ``ball_speed_mps``,
@@ -320,9 +322,13 @@ class NaoKickEnv(gym.Env, EzPickle):
         watch_ball = self._toe_distance < _BALL_WATCH_DISTANCE
         result = self.sim.step(action_to_targets(a[:n]), stiffness, watch_ball)
         self._step_count += 1
-        if result.physics_error is not None:
-            info = {"physics_error": True, "physics_error_message": result.physics_error, "task": self.task}
-            return self._obs.copy(), 0.0, True, False, info  # the last valid observation
+        if result.physics_error is not None:  # the state is lost: the episode ends, failed, costing a fall
+            metrics = {**self.tracker.metrics(np.full(2, math.nan), self._fell), "is_success": False}
+            terms = dict.fromkeys(self._reward_keys, 0.0)
+            terms["reward_fall"] = -self.reward_weights["fall"]
+            info = {**terms, **metrics, "rest_simulated": False, "physics_error": True,
+                    "physics_error_message": result.physics_error}
+            return self._obs.copy(), terms["reward_fall"], True, False, info  # the last valid observation
 
         reading = self.sensors.read(self.sim)
         ball_p, ball_v = self.sim.ball_xy_and_velocity()
@@ -330,7 +336,9 @@ class NaoKickEnv(gym.Env, EzPickle):
         new_touch = self.tracker.update(t, result.ball_touched, ball_v, tilt_deg(self.sim.torso_rotation()))
         fell_now = not self._fell and self._has_fallen()
         self._fell = self._fell or fell_now
-        kick_over = self.tracker.contacts > 0 and self._stood_still(t)
+        still = self._track_stillness(t)  # every step, before and after the touch
+        kick_over = (self.tracker.contacts > 0 and still
+                     and t - max(self._still_since, self.tracker.first_contact_time) >= self.still_s - 1e-9)
 
         w = self.reward_weights
         terms = {"alive": w["alive"]}
@@ -412,8 +420,9 @@ class NaoKickEnv(gym.Env, EzPickle):
             best = min(best, math.hypot(toe_x - bx, toe_y - by))
         return best
 
-    def _stood_still(self, t: float) -> bool:
-        """Whether the robot has stood still for ``still_s`` (both feet down, none put down, the torso still)."""
+    def _track_stillness(self, t: float) -> bool:
+        """Whether the robot stands still now (both feet down, none just put down, the torso still); ``_still_since``
+        is when it last did not."""
         still = True
         for k, force in enumerate(self.sim.sole_loads()):
             foot_load = force / GRAVITY  # [kg] the sole's true load
@@ -427,7 +436,7 @@ class NaoKickEnv(gym.Env, EzPickle):
             and math.hypot(qvel[3], qvel[4], qvel[5]) < STILL_ANGULAR_SPEED
         if not still:
             self._still_since = t
-        return t - self._still_since >= self.still_s - 1e-9
+        return still
 
     def _has_fallen(self) -> bool:
         data = self.sim.data

@@ -71,6 +71,7 @@ class StateEstimator:
         self.contacts = ContactEstimator()
         self._feet = [pin.SE3.Identity(), pin.SE3.Identity()]
         self._kin_data = dyn.model.createData()
+        self._pose_data, self._posed = dyn.model.createData(), None  # frame_pose's kinematics and its q
 
     def _joint_config(self, encoders: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         return self.dyn.configuration(np.zeros(3), rotation, encoders)
@@ -99,6 +100,7 @@ class StateEstimator:
         if foot != self.support:
             self._put_down(foot)
             self.support = foot
+        self.contacts.support = foot  # (a support set from outside holds until the FSRs hand it over)
 
     @property
     def down(self) -> list[bool]:
@@ -111,6 +113,7 @@ class StateEstimator:
         return self._feet[foot]
 
     def _put_down(self, foot: int) -> None:
+        """Foot ``foot`` on the ground, flat, where the last estimate (the previous reading's) has it."""
         pin.framesForwardKinematics(self.dyn.model, self._kin_data, self.q)
         placement = self._kin_data.oMf[self.soles[foot]]
         yaw = math.atan2(placement.rotation[1, 0], placement.rotation[0, 0])
@@ -123,7 +126,7 @@ class StateEstimator:
         contacts and the support foot from the FSRs first, then the kinematics from the support foot."""
         was_down = list(self.contacts.down)
         support = self.contacts.update(fsr)
-        for k in (0, 1):  # a foot that touched down stands where it is now
+        for k in (0, 1):  # a foot that touched down stands where it is (as of the last estimate)
             if self.contacts.down[k] and not was_down[k] and k != self.support:
                 self._put_down(k)
         self.set_support(support)
@@ -164,7 +167,8 @@ class StateEstimator:
         return q, v
 
     def frame_pose(self, frame_id: int) -> pin.SE3:
-        """A frame's pose in the robot frame at the last estimate (after ``update`` or ``update_pose``, whose last
-        kinematics pass had the torso at the origin, already turned)."""
-        placement = self._kin_data.oMf[frame_id]
-        return pin.SE3(placement.rotation, placement.translation + self.q[:3])
+        """A frame's pose in the robot frame at the last estimate (``update`` or ``update_pose``)."""
+        if self._posed is not self.q:  # one kinematics pass per estimate, on data of its own
+            pin.framesForwardKinematics(self.dyn.model, self._pose_data, self.q)
+            self._posed = self.q
+        return self._pose_data.oMf[frame_id]
