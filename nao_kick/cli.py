@@ -74,6 +74,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(f"physics_only_steps_per_s  {out['physics_only_steps_per_s']:.0f}")
         print(f"ratio                     {out['ratio']:.3f}  (timing {out['timing']}, "
               f"physics {1 / out['physics_dt_s']:.0f} Hz, control {1 / out['control_dt_s']:.1f} Hz)")
+        print(f"ratio_pairwise_median     {out['ratio_pairwise_median']:.3f}  ({out['rounds']} rounds side by side)")
     elif args.name == "wbosc":
         from nao_kick.bench.wbosc import run
 
@@ -214,8 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("name", choices=("env", "timestep", "vision", "wbosc", "interfaces", "push"))
     be.add_argument("--trials", type=int, default=10, help="push: trials per speed and controller")
     be.add_argument("--balance", default="cmm", help="push: balance controller, cmm | cp")
-    be.add_argument("--steps", type=int, default=2000, help="env: control steps per round")
-    be.add_argument("--repeats", type=int, default=3, help="env: rounds (best is reported)")
+    be.add_argument("--steps", type=int, default=250, help="env: control steps per round")
+    be.add_argument("--repeats", type=int, default=20, help="env: rounds, env and physics alternating (best of each)")
     be.add_argument("--timing", default="v5", help="env: timing preset")
     be.add_argument("--ball-obs", default="oracle", help="env: ball observation mode")
     be.add_argument("--samples", type=int, default=400, help="vision: frames measured")

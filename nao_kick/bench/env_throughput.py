@@ -2,8 +2,9 @@
 
 ``physics_only_steps_per_s`` steps the same compiled model with ``mj_step`` over the same control periods
 (``substeps`` physics steps per control step, the servo targets fixed), so the ratio is what sensors,
-observation, reward and bookkeeping cost on top of physics. Both are measured alternately, best of
-``repeats`` rounds, since the machines are noisy.
+observation, reward and bookkeeping cost on top of physics. The machines are noisy: both are measured in
+many short rounds, alternately, and ``ratio`` compares the best round of each; ``ratio_pairwise_median`` is the
+median over the rounds of physics/env measured side by side (less optimistic, as noisy).
 """
 
 from __future__ import annotations
@@ -16,13 +17,16 @@ import numpy as np
 from nao_kick.env.kick_env import NaoKickEnv
 
 
-def run(steps: int = 2000, repeats: int = 3, timing: str = "v5", noise: str = "nominal",
+def run(steps: int = 250, repeats: int = 20, timing: str = "v5", noise: str = "nominal",
         ball_obs: str = "oracle", randomize: bool = True) -> dict:
     env = NaoKickEnv(timing=timing, noise=noise, ball_obs=ball_obs, randomize=randomize, max_episode_s=1e6)
     action = np.zeros(env.action_space.shape, np.float32)
     model, data = env.sim.model, env.sim.data
     substeps = env.timing.substeps
     env_rates, physics_rates = [], []
+    env.reset(seed=0)
+    for _ in range(steps):  # warm-up (first-call costs)
+        env.step(action)
     for r in range(repeats):
         env.reset(seed=r)
         t0 = time.perf_counter()
@@ -49,6 +53,7 @@ def run(steps: int = 2000, repeats: int = 3, timing: str = "v5", noise: str = "n
         "env_steps_per_s": env_best,
         "physics_only_steps_per_s": physics_best,
         "ratio": env_best / physics_best,
+        "ratio_pairwise_median": float(np.median(np.array(env_rates) / np.array(physics_rates))),
         "env_steps_per_s_all": env_rates,
         "physics_only_steps_per_s_all": physics_rates,
     }

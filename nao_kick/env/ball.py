@@ -8,6 +8,7 @@ needs v = √(2·a·d) at the start: 1.55 m/s for 4 m.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
@@ -17,10 +18,12 @@ from nao_kick.robot.nao_v5 import BALL_RADIUS as _BALL_RADIUS
 ROLLING_DECELERATION = 0.3  # [m/s²] on the SPL carpet (B-Human measure 0.35)
 
 
-def rest_position(p_xy: np.ndarray, v_xy: np.ndarray, deceleration: float = ROLLING_DECELERATION) -> np.ndarray:
-    """Where a ball at ``p_xy`` [m] rolling at ``v_xy`` [m/s] stops, under constant deceleration [m/s²]."""
-    speed = math.hypot(v_xy[0], v_xy[1])
-    return p_xy + v_xy * (speed / (2.0 * deceleration))
+def rest_position(p_xy: Sequence[float], v_xy: Sequence[float],
+                  deceleration: float = ROLLING_DECELERATION) -> np.ndarray:
+    """Where a ball at ``p_xy`` [m] rolling at ``v_xy`` [m/s] stops, under constant deceleration [m/s²] (2,)."""
+    vx, vy = v_xy[0], v_xy[1]
+    k = math.hypot(vx, vy) / (2.0 * deceleration)
+    return np.array((p_xy[0] + k * vx, p_xy[1] + k * vy))
 
 
 def speed_for_distance(distance: float, deceleration: float = ROLLING_DECELERATION) -> float:

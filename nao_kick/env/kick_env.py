@@ -19,7 +19,7 @@ from nao_kick.env.kick_metrics import KickTracker, tilt_deg
 from nao_kick.env.randomization import DomainRandomization, Randomizer
 from nao_kick.env.scenario import KickScenario, KickTask
 from nao_kick.env.sensors.noise import noise_level
-from nao_kick.env.sensors.sensors import GRAVITY, SensorModel, SensorReading
+from nao_kick.env.sensors.sensors import GRAVITY, PACKET_SIZE, SensorModel, SensorReading
 from nao_kick.env.sim.simulator import NaoSim
 from nao_kick.env.vision.observers import BALL_OBS_MODES, RobotFrame, VisionConfig, make_ball_observer
 from nao_kick.env.vision.tracker import BallEstimate
@@ -243,6 +243,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         n_obs = max(end for _, end in self.observation_structure.values())
         self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
         self._obs = np.zeros(n_obs, np.float32)
+        self._inv_dt = 1.0 / self.dt
         self._full_stiffness = np.ones(NUM_LOLA_JOINTS)
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
@@ -296,10 +297,10 @@ class NaoKickEnv(gym.Env, EzPickle):
         self._still_since = 0.0  # [s] since when the robot stands still with both feet down
         ball_p, ball_v = self.sim.ball_xy_and_velocity()
         self.tracker = KickTracker(self.task, self._robot_rot, ball_p)
-        self.tracker.update(0.0, False, ball_v, tilt_deg(rot))
-        self._toe_distance = self._nearest_toe_distance(ball_p)
+        self.tracker.update(0.0, False, ball_v, tilt_deg(float(rot[2, 2])))
+        self._toe_distance = self._nearest_toe_distance(*ball_p.tolist())
         self._target_error = self.tracker.rest_to_target(rest_position(ball_p, ball_v))
-        obs = self._observation(reading, self.ball_observer.observe(reading), np.zeros(NUM_LOLA_JOINTS))
+        obs = self._observation(reading, self.ball_observer.observe(reading))
         info = {"task": self.task, **self.tracker.metrics(ball_p, False), "rest_simulated": False,
                 "physics_error": False}
         if self.render_mode == "human":
@@ -331,42 +332,41 @@ class NaoKickEnv(gym.Env, EzPickle):
             return self._obs.copy(), terms["reward_fall"], True, False, info  # the last valid observation
 
         reading = self.sensors.read(self.sim)
-        ball_p, ball_v = self.sim.ball_xy_and_velocity()
+        px, py, vx, vy = self.sim.ball_state_xy()
         t = self.sim.time
-        new_touch = self.tracker.update(t, result.ball_touched, ball_v, tilt_deg(self.sim.torso_rotation()))
-        fell_now = not self._fell and self._has_fallen()
+        up_z = self._torso_up_z()
+        new_touch = self.tracker.update(t, result.ball_touched, (vx, vy), tilt_deg(up_z))
+        fell_now = not self._fell and self._has_fallen(up_z)
         self._fell = self._fell or fell_now
         still = self._track_stillness(t)  # every step, before and after the touch
-        kick_over = (self.tracker.contacts > 0 and still
-                     and t - max(self._still_since, self.tracker.first_contact_time) >= self.still_s - 1e-9)
+        tracker = self.tracker
+        kick_over = (tracker.contacts > 0 and still
+                     and t - max(self._still_since, tracker.first_contact_time) >= self.still_s - 1e-9)
 
         w = self.reward_weights
-        terms = {"alive": w["alive"]}
-        toe_distance = self._nearest_toe_distance(ball_p)
-        before_touch = self.tracker.contacts == 0 or (new_touch and self.tracker.contacts == 1)
-        terms["approach"] = w["approach"] * (self._toe_distance - toe_distance) if before_touch else 0.0
+        toe_distance = self._nearest_toe_distance(px, py)
+        before_touch = tracker.contacts == 0 or (new_touch and tracker.contacts == 1)
+        approach = w["approach"] * (self._toe_distance - toe_distance) if before_touch else 0.0
         self._toe_distance = toe_distance
 
         terminated = self._fell or kick_over
         truncated = not terminated and self._step_count >= self.max_steps
         end = terminated or truncated
-        rest = self.ball_rollout.rest_point(self.sim.model, self.sim.data) if end else rest_position(ball_p, ball_v)
-        target_error = self.tracker.rest_to_target(rest)
-        terms["progress"] = w["progress"] * (self._target_error - target_error) / self.task.distance
+        rest = self.ball_rollout.rest_point(self.sim.model, self.sim.data) if end else rest_position((px, py), (vx, vy))
+        target_error = tracker.rest_to_target(rest)
+        progress = w["progress"] * (self._target_error - target_error) / self.task.distance
         self._target_error = target_error
         da = a - self._prev_action
-        terms["action_rate"] = -w["action_rate"] * float(da @ da) / da.size
-        terms["fall"] = -w["fall"] if fell_now else 0.0
-        terms["extra_touch"] = -w["extra_touch"] if new_touch and self.tracker.contacts > 1 else 0.0
-        metrics = self.tracker.metrics(rest, self._fell)
-        terms["success"] = w["success"] if end and metrics["is_success"] else 0.0
-        reward = float(sum(terms.values()))
+        metrics = tracker.metrics(rest, self._fell)
+        terms = (w["alive"], approach, progress, -w["action_rate"] * float(da @ da) / da.size,
+                 -w["fall"] if fell_now else 0.0,
+                 -w["extra_touch"] if new_touch and tracker.contacts > 1 else 0.0,
+                 w["success"] if end and metrics["is_success"] else 0.0)
+        reward = float(sum(terms))
 
-        velocity = (reading.position - self._last_encoder) / self.dt
-        self._last_encoder = reading.position
         self._prev_action = a
-        obs = self._observation(reading, self.ball_observer.observe(reading), velocity)
-        info = dict(zip(self._reward_keys, terms.values(), strict=True))
+        obs = self._observation(reading, self.ball_observer.observe(reading))
+        info = dict(zip(self._reward_keys, terms, strict=True))
         info.update(metrics)
         info["rest_simulated"] = end
         info["physics_error"] = False
@@ -409,15 +409,14 @@ class NaoKickEnv(gym.Env, EzPickle):
             self._viewer = None
 
     # ------------------------------------------------------------- helpers
-    def _nearest_toe_distance(self, ball_xy: np.ndarray) -> float:
-        """Horizontal distance [m] from the ball centre to the nearer toe (front of a sole)."""
+    def _nearest_toe_distance(self, ball_x: float, ball_y: float) -> float:
+        """Horizontal distance [m] from the ball centre (world x, y [m]) to the nearer toe (front of a sole)."""
         pos, mat = self.sim.data.site_xpos, self.sim.data.site_xmat
-        bx, by = ball_xy[0], ball_xy[1]
         best = math.inf
         for site in self.sim.sole_sites:
-            toe_x = pos[site, 0] + _TOE_DISTANCE * mat[site, 0]
-            toe_y = pos[site, 1] + _TOE_DISTANCE * mat[site, 3]
-            best = min(best, math.hypot(toe_x - bx, toe_y - by))
+            px, py = pos[site, :2].tolist()
+            c, s = mat[site, 0], mat[site, 3]
+            best = min(best, math.hypot(px + _TOE_DISTANCE * c - ball_x, py + _TOE_DISTANCE * s - ball_y))
         return best
 
     def _track_stillness(self, t: float) -> bool:
@@ -431,22 +430,38 @@ class NaoKickEnv(gym.Env, EzPickle):
             elif not self._feet_down[k] and foot_load > FOOT_LOADED_KG:
                 self._feet_down[k] = True  # a foot placement
                 still = False
-        qvel = self.sim.data.qvel
-        still = still and all(self._feet_down) and math.hypot(qvel[0], qvel[1], qvel[2]) < STILL_LINEAR_SPEED \
-            and math.hypot(qvel[3], qvel[4], qvel[5]) < STILL_ANGULAR_SPEED
+        if still and self._feet_down[0] and self._feet_down[1]:
+            vx, vy, vz, wx, wy, wz = self.sim.data.qvel[:6].tolist()
+            still = math.hypot(vx, vy, vz) < STILL_LINEAR_SPEED and math.hypot(wx, wy, wz) < STILL_ANGULAR_SPEED
+        else:
+            still = False
         if not still:
             self._still_since = t
         return still
 
-    def _has_fallen(self) -> bool:
-        data = self.sim.data
-        return bool(data.qpos[2] < self.fall_height or data.xmat[self.sim.torso_body, 8] < self.fall_cos_tilt)
+    def _torso_up_z(self) -> float:
+        """The vertical component of the torso's z axis (1 upright) [-]."""
+        return float(self.sim.data.xmat[self.sim.torso_body, 8])
 
-    def _observation(self, reading: SensorReading, ball: BallEstimate, velocity: np.ndarray) -> np.ndarray:
-        """Concatenate in the order of ``observation_structure`` (a test checks the two agree)."""
-        tail = np.array((float(ball.visible), *self._command, self._step_count * self.dt))
-        obs = np.concatenate((reading.position, velocity, reading.gyroscope, reading.accelerometer,
-                              reading.angles, reading.fsr, self._prev_action, ball.position, ball.velocity,
-                              tail)).astype(np.float32)
+    def _has_fallen(self, up_z: float) -> bool:
+        return bool(self.sim.data.qpos[2] < self.fall_height or up_z < self.fall_cos_tilt)
+
+    def _observation(self, reading: SensorReading, ball: BallEstimate) -> np.ndarray:
+        """Fill a new observation in the order of ``observation_structure`` (a test checks the two agree); the
+        joint velocity estimate is the encoders' difference over one cycle (0 at reset)."""
+        obs = np.empty(self._obs.size, np.float32)
+        n, packet = NUM_LOLA_JOINTS, reading.packet
+        obs[:n] = packet[:n]
+        velocity = obs[n:2 * n]
+        np.subtract(packet[:n], self._last_encoder, out=velocity)
+        velocity *= self._inv_dt
+        self._last_encoder = packet[:n]
+        i = 2 * n + PACKET_SIZE - n
+        obs[2 * n:i] = packet[n:]  # gyroscope, accelerometer, torso angles, FSR: the packet's order
+        na = self._prev_action.size
+        obs[i:i + na] = self._prev_action
+        i += na
+        obs[i:i + 10] = (*ball.position, *ball.velocity, float(ball.visible), *self._command,
+                         self._step_count * self.dt)
         self._obs = obs
         return obs

@@ -14,6 +14,7 @@ back is not ready to play). Every metric is a number: NaN where it is undefined,
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -30,9 +31,10 @@ METRIC_KEYS = ("is_success", "direction_error_deg", "direction_offset_deg", "bal
                "ball_moved", "peak_tilt_deg", "final_tilt_deg")
 
 
-def tilt_deg(world_from_torso: np.ndarray) -> float:
-    """Angle [deg] between the torso's z axis and the vertical."""
-    return math.degrees(math.acos(min(max(float(world_from_torso[2, 2]), -1.0), 1.0)))
+def tilt_deg(up_z: float) -> float:
+    """Angle [deg] between the torso's z axis and the vertical, from that axis' vertical component ``up_z``
+    (R[2, 2] of the world-from-torso rotation; 1 upright)."""
+    return math.degrees(math.acos(min(max(up_z, -1.0), 1.0)))
 
 
 class KickTracker:
@@ -44,6 +46,9 @@ class KickTracker:
         self.direction_world = rot @ np.array((np.cos(task.direction), np.sin(task.direction)))
         self.ball_start = np.asarray(ball_start_xy, dtype=float).copy()
         self.target_world = self.ball_start + task.distance * self.direction_world
+        # the same as Python floats: metrics() runs every control cycle
+        self._start, self._direction, self._target = (tuple(v.tolist()) for v in
+                                                      (self.ball_start, self.direction_world, self.target_world))
         self.contacts = 0
         self.first_contact_time = math.nan
         self._last_contact_time = -math.inf
@@ -51,7 +56,7 @@ class KickTracker:
         self.peak_tilt = 0.0
         self.tilt = 0.0
 
-    def update(self, time: float, touched: bool, ball_v_xy: np.ndarray, tilt: float = 0.0) -> bool:
+    def update(self, time: float, touched: bool, ball_v_xy: Sequence[float], tilt: float = 0.0) -> bool:
         """Record one control cycle (``tilt`` [deg]: the torso's now); returns True when a new touch started."""
         new_touch = False
         if touched:
@@ -67,22 +72,24 @@ class KickTracker:
         self.peak_tilt = max(self.peak_tilt, tilt)
         return new_touch
 
-    def rest_to_target(self, rest_xy: np.ndarray) -> float:
+    def rest_to_target(self, rest_xy: Sequence[float]) -> float:
         """Distance [m] from a ball rest point (world) to the target."""
-        return math.hypot(rest_xy[0] - self.target_world[0], rest_xy[1] - self.target_world[1])
+        return math.hypot(rest_xy[0] - self._target[0], rest_xy[1] - self._target[1])
 
-    def metrics(self, rest_xy: np.ndarray, fell: bool) -> dict[str, float | int | bool]:
+    def metrics(self, rest_xy: Sequence[float], fell: bool) -> dict[str, float | int | bool]:
         """The episode's kick metrics if it ended now, given where the ball will stop (world)."""
-        dx, dy = rest_xy[0] - self.ball_start[0], rest_xy[1] - self.ball_start[1]
+        rx, ry = float(rest_xy[0]), float(rest_xy[1])
+        dx, dy = rx - self._start[0], ry - self._start[1]
         travel = math.hypot(dx, dy)
         moved = travel >= MIN_TRAVEL_FOR_DIRECTION_M
         if moved:
-            along = dx * self.direction_world[0] + dy * self.direction_world[1]
-            left = self.direction_world[0] * dy - self.direction_world[1] * dx
+            ux, uy = self._direction
+            along = dx * ux + dy * uy
+            left = ux * dy - uy * dx
             direction_offset = math.degrees(math.atan2(left, along))
         else:
             direction_offset = math.nan
-        rest_to_target = self.rest_to_target(rest_xy)
+        rest_to_target = self.rest_to_target((rx, ry))
         success = (abs(direction_offset) <= DIRECTION_TOLERANCE_DEG  # False for NaN
                    and rest_to_target <= DISTANCE_TOLERANCE * self.task.distance
                    and not fell and self.contacts == 1

@@ -26,20 +26,50 @@ LOLA_ACCELEROMETER_SIGN = -1.0
 _NOISE_BLOCK = 256  # control cycles of white noise drawn at once
 
 
-@dataclass
+PACKET_SIZE = NUM_LOLA_JOINTS + 3 + 3 + 2 + 8  # one reading, flat: position, gyroscope, accelerometer, angles, FSR
+
+
+@dataclass(slots=True)
 class SensorReading:
-    """One LoLA sensor packet's worth of data (copies, safe to keep)."""
+    """One LoLA sensor packet's worth of data; the fields are views into ``packet`` (a new array per reading,
+    safe to keep)."""
 
-    position: np.ndarray  # (25,) [rad]
-    gyroscope: np.ndarray  # (3,) [rad/s]
-    accelerometer: np.ndarray  # (3,) [m/s²], LoLA sign
-    angles: np.ndarray  # (2,) [rad] torso roll (AngleX), pitch (AngleY)
-    fsr: np.ndarray  # (8,) [kg]
+    packet: np.ndarray  # (41,) the fields below, in this order
+
+    @property
+    def position(self) -> np.ndarray:
+        """(25,) joint angles, LoLA order [rad]."""
+        return self.packet[:NUM_LOLA_JOINTS]
+
+    @property
+    def gyroscope(self) -> np.ndarray:
+        """(3,) [rad/s]."""
+        return self.packet[NUM_LOLA_JOINTS:NUM_LOLA_JOINTS + 3]
+
+    @property
+    def accelerometer(self) -> np.ndarray:
+        """(3,) [m/s²], LoLA sign."""
+        return self.packet[NUM_LOLA_JOINTS + 3:NUM_LOLA_JOINTS + 6]
+
+    @property
+    def angles(self) -> np.ndarray:
+        """(2,) [rad] torso roll (AngleX), pitch (AngleY)."""
+        return self.packet[NUM_LOLA_JOINTS + 6:NUM_LOLA_JOINTS + 8]
+
+    @property
+    def fsr(self) -> np.ndarray:
+        """(8,) [kg] LoLA order."""
+        return self.packet[NUM_LOLA_JOINTS + 8:]
 
 
-def quantize_encoder(angle: np.ndarray) -> np.ndarray:
-    """Round angles [rad] to whole 12-bit encoder counts."""
-    return np.round(angle / ENCODER_RESOLUTION) * ENCODER_RESOLUTION
+def quantize_encoder(angle: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Round angles [rad] to whole 12-bit encoder counts (into the array ``out``, else a new value)."""
+    if out is None:
+        return np.round(angle / ENCODER_RESOLUTION) * ENCODER_RESOLUTION
+    np.divide(angle, ENCODER_RESOLUTION, out=out)
+    np.rint(out, out=out)
+    out *= ENCODER_RESOLUTION
+    return out
 
 
 def roll_pitch(quat_wxyz: np.ndarray) -> tuple[float, float]:
@@ -82,13 +112,16 @@ class SensorModel:
                                           np.full(2, n.angle_std)])
         self._noisy = bool(self._white_std.any())
         self._angle_bias = draw(n.angle_bias_std, 2).tolist()
+        self._bias_and_angle_bias = np.concatenate([self._bias, self._angle_bias])
         self._noise_block = np.zeros((0, self._white_std.size))
         self._noise_row = 0
 
     def _white_noise(self) -> np.ndarray:
-        """The next white-noise vector; drawn in blocks of ``_NOISE_BLOCK`` cycles (one RNG call each)."""
+        """The next white-noise vector plus the biases (raw block, then roll and pitch); drawn in blocks of
+        ``_NOISE_BLOCK`` cycles (one RNG call each)."""
         if self._noise_row >= len(self._noise_block):
             self._noise_block = self._rng.standard_normal((_NOISE_BLOCK, self._white_std.size)) * self._white_std
+            self._noise_block += self._bias_and_angle_bias
             self._noise_row = 0
         row = self._noise_block[self._noise_row]
         self._noise_row += 1
@@ -111,16 +144,20 @@ class SensorModel:
 
     def _measure(self, sim: NaoSim) -> SensorReading:
         j = NUM_LOLA_JOINTS
-        v = sim.raw_sensors() * self._gain + self._bias
-        roll, pitch = roll_pitch(v[j + 6:j + 10])
-        bias = self._angle_bias
+        v = sim.raw_sensors()
+        v *= self._gain
         if self._noisy:
-            noise = self._white_noise()
+            noise = self._white_noise()  # the biases included
             v += noise[:-2]
-            roll, pitch = roll + bias[0] + noise[-2], pitch + bias[1] + noise[-1]
+            roll_noise, pitch_noise = noise[-2:].tolist()
         else:
-            roll, pitch = roll + bias[0], pitch + bias[1]
-        position = quantize_encoder(v[:j])
-        fsr = v[j + 10:]
-        np.maximum(fsr, 0.0, out=fsr)
-        return SensorReading(position, v[j:j + 3], v[j + 3:j + 6], np.array((roll, pitch)), fsr)
+            v += self._bias
+            roll_noise, pitch_noise = self._angle_bias
+        roll, pitch = roll_pitch(v[j + 6:j + 10])
+        packet = np.empty(PACKET_SIZE)
+        quantize_encoder(v[:j], out=packet[:j])
+        packet[j:j + 6] = v[j:j + 6]
+        packet[j + 6] = roll + roll_noise
+        packet[j + 7] = pitch + pitch_noise
+        np.maximum(v[j + 10:], 0.0, out=packet[j + 8:])
+        return SensorReading(packet)

@@ -26,7 +26,7 @@ _FATAL_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BA
                    mujoco.mjtWarning.mjWARN_BADQVEL)
 
 
-@dataclass
+@dataclass(slots=True)
 class CycleResult:
     """What happened during one control cycle."""
 
@@ -69,6 +69,7 @@ class NaoSim:
         self._stiffness: np.ndarray | None = None
         self._warning_count = 0
         self._cycle_end = 0.0
+        self._substeps, self._control_dt = timing.substeps, timing.control_dt
 
     # ----------------------------------------------------------------- state
     def reset(self, extra_command_delay: int = 0) -> None:
@@ -153,8 +154,8 @@ class NaoSim:
 
     def sole_loads(self) -> tuple[float, float]:
         """The true normal forces [N] on the left and right sole (the sums of their FSR quadrants)."""
-        fsr = self.data.sensordata[self._adr_fsr:self._adr_fsr + 8]
-        return float(fsr[:4].sum()), float(fsr[4:].sum())
+        fsr = self.data.sensordata[self._adr_fsr:self._adr_fsr + 8].tolist()
+        return sum(fsr[:4]), sum(fsr[4:])
 
     # ----------------------------------------------------------------- step
     def step(self, q_target: np.ndarray, stiffness: np.ndarray, watch_ball: bool = True) -> CycleResult:
@@ -173,18 +174,18 @@ class NaoSim:
         touched = False
         model, adr = self.model, self._adr_ball_contact
         if adr is None or not watch_ball:
-            mujoco.mj_step(model, data, self.timing.substeps)
+            mujoco.mj_step(model, data, self._substeps)
             touched = adr is not None and data.sensordata[adr] > 0.0
         else:
             sensordata = data.sensordata
-            for _ in range(self.timing.substeps):
+            for _ in range(self._substeps):
                 mujoco.mj_step(model, data)
                 touched = touched or sensordata[adr] > 0.0
         # MuJoCo warns and resets the state (time 0) when it finds NaN or overflow in qpos, qvel or qacc. The
         # time then falls short of the cycle's end, except in an episode's first cycle: count warnings there.
-        self._cycle_end += self.timing.control_dt
-        first_cycle = self._cycle_end <= self.timing.control_dt + 1e-9
-        suspicious = first_cycle or data.time < self._cycle_end - 0.5 * model.opt.timestep
+        self._cycle_end += self._control_dt
+        first_cycle = self._cycle_end <= self._control_dt + 1e-9
+        suspicious = first_cycle or data.time < self._cycle_end - 0.5 * self.timing.physics_dt
         error = self._physics_error() if suspicious and self._fatal_warnings() != self._warning_count else None
         return CycleResult(touched, error)
 
