@@ -152,9 +152,11 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     from nao_kick.calibration.servos import identify_servo_gains
     from nao_kick.controllers.interfaces import default_gains_path
 
-    gains = identify_servo_gains()
+    identification = identify_servo_gains()
+    print(identification.report())
+    print("D/K per motor class [s]: " + ", ".join(f"{k} {v:.4f}" for k, v in identification.damping_ratio.items()))
     path = args.out or default_gains_path()
-    gains.save(path)
+    identification.gains.save(path)
     print(f"wrote {path}")
     return 0
 

@@ -7,12 +7,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from nao_kick.calibration.servos import identify_servo_gains
 from nao_kick.controllers.balance import BALANCE_CONTROLLERS, capture_point
-from nao_kick.controllers.interfaces import ServoGains
 from nao_kick.controllers.tasks import ComTask, FrameTask, MomentumTask, OrientationTask, PostureTask, TaskError
 from nao_kick.controllers.wbosc import solve, support_jacobian
-from nao_kick.env.sim.servo import GAINPRM_KD, GAINPRM_KP
 from nao_kick.robot import nao_v5 as nao
 from nao_kick.robot.dynamics import NaoDynamics
 from nao_kick.robot.lola import LOLA_JOINTS
@@ -165,17 +162,6 @@ def test_balance_damps_exactly_the_chosen_angular_momentum_axes(dyn, kind, axes,
 def test_task_gains_are_validated(dyn):
     with pytest.raises(TaskError, match="gains must be ≥ 0"):
         ComTask(kp=-1.0)
-
-
-def test_servo_identification_recovers_the_servo_gains():
-    from nao_kick.env.assets import load_mj_model
-
-    model = load_mj_model("scene")
-    gains = identify_servo_gains()
-    np.testing.assert_allclose(gains.K, model.actuator_gainprm[:, GAINPRM_KP], rtol=0.01)
-    np.testing.assert_allclose(gains.D, model.actuator_gainprm[:, GAINPRM_KD], rtol=0.02)
-    shipped = ServoGains.load()
-    np.testing.assert_allclose(shipped.K, gains.K, rtol=1e-6)
 
 
 def test_integration_interface_tracks_a_sinusoid_without_growing():

@@ -9,7 +9,8 @@
   (The seed report's pure form, q_des = q⁺, asks a position servo for no torque at all — it cannot hold
   the robot against gravity, which is why that variant drifted; ``pure=True`` keeps it for comparison.)
 
-K and D come from ``nao_kick.calibration.servos`` (``nao-kick identify-servos``), which says how.
+K and D come from ``nao_kick.calibration.servos`` (``nao-kick identify-servos``): static holds and sinusoids,
+from the targets, encoders and FSRs and the rigid-body model alone; that module says how and how well.
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from nao_kick.robot import nao_v5 as nao
 from nao_kick.robot.lola import LOLA_FSRS, LOLA_JOINTS
 
-SERVO_SATURATION_ERROR = 0.1  # [rad] position error at which the drive voltage saturates (assumed)
+SERVO_SATURATION_ERROR = nao.SERVO_SATURATION_ERROR
 SUPPLY_VOLTAGE = 12.0  # [V] nominal motor voltage; only the ratios K/R matter for the joint-level model
 
 # Contact bits: robot geoms collide with the environment and with the *other* leg, never with themselves.
@@ -200,7 +200,7 @@ def servo_gain_defaults(joint_name: str) -> tuple[float, float]:
     P loop (terminal voltage ∝ position error); kp saturates the motor at a 0.1 rad error (assumed).
     """
     motor = nao.MOTOR_CLASSES[nao.joint(joint_name).motor]
-    return motor.stall_torque / SERVO_SATURATION_ERROR, motor.back_emf_damping
+    return motor.design_stiffness, motor.back_emf_damping
 
 
 def _actuator_xml() -> str:

@@ -22,6 +22,11 @@ MODEL_DATE = "2026-12-12"  # ISO date of that version
 _S = 1.0 / math.sqrt(2.0)  # the hip-yaw-pitch axes are at 45° (FACTS §3.1); the URDF rounds to 0.707106
 
 
+SERVO_SATURATION_ERROR = 0.1  # [rad] position error at which the servo's drive voltage saturates (assumed)
+ENCODER_BITS = 12  # joint encoders (FACTS §6)
+ENCODER_RESOLUTION = 2.0 * math.pi / 2**ENCODER_BITS  # [rad] one count
+
+
 @dataclass(frozen=True)
 class MotorClass:
     """A motor + gearbox class, joint-level values (FACTS §6, V3.x joint-level table; V6 for wrist/hand).
@@ -48,6 +53,11 @@ class MotorClass:
     def back_emf_damping(self) -> float:
         """Slope of the torque–speed line, τ_stall/ω₀ [N·m·s/rad]."""
         return self.stall_torque / self.no_load_speed
+
+    @property
+    def design_stiffness(self) -> float:
+        """The servo's position gain by design [N·m/rad]: the motor saturates at ``SERVO_SATURATION_ERROR``."""
+        return self.stall_torque / SERVO_SATURATION_ERROR
 
 
 MOTOR_CLASSES: dict[str, MotorClass] = {

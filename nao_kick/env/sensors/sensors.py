@@ -16,9 +16,8 @@ import numpy as np
 from nao_kick.env.sensors.noise import NoiseLevel
 from nao_kick.env.sim.simulator import NaoSim
 from nao_kick.robot.lola import NUM_LOLA_JOINTS
+from nao_kick.robot.nao_v5 import ENCODER_BITS, ENCODER_RESOLUTION  # noqa: F401  (re-exported)
 
-ENCODER_BITS = 12
-ENCODER_RESOLUTION = 2.0 * np.pi / 2**ENCODER_BITS  # [rad] one count
 GRAVITY = 9.81  # [m/s²] FSRs report kilograms
 # LoLA's accelerometer has the opposite sign of a proper-acceleration sensor (B-Human negates it on read).
 # This is the one place the sign is flipped.
