@@ -22,9 +22,10 @@ controllers' rigid-body model; never a simulator's forces:
 
 A joint whose own holds load it too little (its K's standard error above ``MAX_RELATIVE_SE`` or its lag's
 span below ``MIN_LAG_SPAN_COUNTS``) takes its motor class's K, fitted over all the class's joints with one
-slope and an offset each (joints of one motor and gear ratio, FACTS §6); a class too lightly loaded (the wrist's and hand's motors) keeps the parameter
-table's design value (stall torque at a 0.1 rad error) — the report says which joint got which. D/K is
-pooled per class, from the sinusoids; the design value where a class has none.
+slope and an offset each (joints of one motor and gear ratio, FACTS §6); a class too lightly loaded (the
+wrist's and hand's motors) keeps the parameter table's design value (stall torque at a 0.1 rad error) — the
+report says which joint got which. D/K is pooled per class, from the sinusoids; the design value where a
+class has none.
 """
 
 from __future__ import annotations
