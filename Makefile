@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test test-slow lint bench model figures
+.PHONY: demo test test-slow lint bench model figures leaderboard
 
 $(STAMP): pyproject.toml setup.py nao_kick/controllers/wbosc_core.cpp nao_kick/controllers/wbosc_core.hpp nao_kick/controllers/kick_cycle.hpp
 	@ldconfig -p | grep -q 'libEGL_mesa.so.0' || { command -v apt-get >/dev/null && \
@@ -45,6 +45,16 @@ figures: $(STAMP)
 		--json $(FIGURES)/2-wbosc-cmm-v1-v6.json
 	$(VENV)/bin/nao-kick report $(FIGURES)/*.json | tee $(FIGURES)/table.md
 	$(VENV)/bin/nao-kick bench env --json $(FIGURES)/bench_env.json
+
+# the README's leaderboard tables and plots (≈ 25 min on 2 cores): standard and spl-best-kick, every entry;
+# the runs resume if interrupted; the plots the README shows are copied to docs/leaderboard/
+LEADERBOARD := out/leaderboard
+leaderboard: $(STAMP)
+	for p in standard spl-best-kick; do \
+		$(VENV)/bin/nao-kick leaderboard --protocol $$p --workers 2 --quiet --out $(LEADERBOARD)/$$p || exit 1; done
+	mkdir -p docs/leaderboard
+	cp $(LEADERBOARD)/standard/direction_error.png $(LEADERBOARD)/standard/success_vs_offset.png \
+		$(LEADERBOARD)/spl-best-kick/spl_field.png docs/leaderboard/
 
 bench: $(STAMP)
 	$(VENV)/bin/nao-kick bench env --json out/bench_env.json

@@ -2,6 +2,7 @@
 
     nao-kick eval --controller stand --episodes 10 --json out.json
     nao-kick report out/figures/*.json        # a Markdown table of evaluation records
+    nao-kick leaderboard --protocol standard --workers 2 --out out/leaderboard/standard
     nao-kick bench env --json bench.json
     nao-kick bench timestep
     nao-kick bench vision --json vision.json
@@ -53,6 +54,26 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         result.write_json(args.json)
         print(f"wrote {args.json}")
     return 0 if result.complete else 130
+
+
+def _cmd_leaderboard(args: argparse.Namespace) -> int:
+    from nao_kick.controllers.registry import controller_names
+    from nao_kick.eval.leaderboard import run
+    from nao_kick.eval.leaderboard_report import write_reports
+
+    entries = args.entries.split(",") if args.entries else controller_names()
+    out = args.out or Path("out") / "leaderboard" / args.protocol
+    try:
+        rows = run(args.protocol, entries, out, workers=args.workers, executor=args.executor, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished runs are kept in {out}; the same command resumes", file=sys.stderr)
+        return 130
+    command = f"nao-kick leaderboard --protocol {args.protocol} --entries {','.join(entries)}"
+    for path in write_reports(out, command):
+        print(f"wrote {path}")
+    print((out / "leaderboard.md").read_text())
+    print(f"{len(rows)} runs in {out}")
+    return 0
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
@@ -194,6 +215,17 @@ def _cmd_model(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nao-kick", description="NAO kick benchmark and controllers")
     sub = parser.add_subparsers(dest="command", required=True)
+
+    lb = sub.add_parser("leaderboard", help="run entries on a versioned protocol (resumable) and write its reports")
+    lb.add_argument("--protocol", required=True, help="standard | spl-best-kick | v6 | noise-sweep | mismatch-sweep")
+    lb.add_argument("--entries", default=None,
+                    help="comma-separated controller names or package.module:factory (default: every registered "
+                         "controller)")
+    lb.add_argument("--workers", type=int, default=1, help="parallel processes (Ray: CPUs for a local cluster)")
+    lb.add_argument("--executor", default="local", help="local (default) | ray")
+    lb.add_argument("--out", type=Path, default=None, help="run folder (default: out/leaderboard/PROTOCOL)")
+    lb.add_argument("--quiet", action="store_true", help="no progress bar")
+    lb.set_defaults(func=_cmd_leaderboard)
 
     ev = sub.add_parser("eval", help="evaluate a controller over seeded kick episodes (v1's conditions by default)")
     ev.add_argument("--controller", default="stand", help="registered controller name (default: stand)")

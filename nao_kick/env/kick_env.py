@@ -149,7 +149,9 @@ class NaoKickEnv(gym.Env, EzPickle):
       ``render_width``/``render_height`` [px].
 
     ``reset(seed=s)`` splits the seed into independent streams (``SEED_STREAMS``): task, randomization,
-    sensor noise and vision; ``options={"task": KickTask(...)}`` sets the task instead of drawing it.
+    sensor noise and vision; ``options={"task": KickTask(...)}`` sets the task instead of drawing it, and
+    ``options={"ball_world_xy": (x, y)}`` places the robot (facing +x, the opposite goal) so that the ball lies at
+    that point of the field [m] (the centre is the origin; by default the robot stands at (−2, 0)).
 
     ## Version History
     - v1: episodes last until the robot has stood still 1 s after the kick (cap 8 s) and the ball's rest
@@ -275,9 +277,13 @@ class NaoKickEnv(gym.Env, EzPickle):
         rng = {name: np.random.default_rng(stream) for name, stream in streams.items()}
         extra_delay = self.randomizer.apply(rng["randomization"]) if self.randomizer else 0
         self.sim.reset(extra_command_delay=extra_delay)
-        x0, y0 = mjcf.KICK_SCENE_ROBOT_XY
-        self.sim.place_robot(x0, y0, 0.0)
-        self.task = options["task"] if options and "task" in options else self.scenario.sample(rng["task"])
+        options = options or {}
+        self.task = options["task"] if "task" in options else self.scenario.sample(rng["task"])
+        if "ball_world_xy" in options:  # the robot stands so that the ball lies there (field coordinates [m])
+            x0, y0 = np.asarray(options["ball_world_xy"], dtype=float) - self.task.ball_xy
+        else:
+            x0, y0 = mjcf.KICK_SCENE_ROBOT_XY
+        self.sim.place_robot(float(x0), float(y0), 0.0)
         torso = self.sim.torso_position()
         rot = self.sim.torso_rotation()
         yaw = float(np.arctan2(rot[1, 0], rot[0, 0]))

@@ -18,7 +18,7 @@ NAOs differs at least this much; none is narrower than the first release's):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -41,6 +41,20 @@ class DomainRandomization:
     light_scale: tuple[float, float] = (0.75, 1.25)  # diffuse and ambient light
     carpet_tint: float = 0.08  # ± per RGB channel of the carpet colour
     ball_tint: tuple[float, float] = (0.85, 1.0)  # the ball's white, per channel
+
+    def scaled(self, k: float) -> DomainRandomization:
+        """The robot's mismatch ranges (masses, CoMs, friction, servo gains, latency) ×``k`` about nominal (scale
+        ranges about 1, offsets about 0, the latency's upper bound rounded); the ball and the light unchanged."""
+        if k < 0:
+            raise ValueError(f"the randomization scale must be ≥ 0, got {k}")
+
+        def about_one(r: tuple[float, float]) -> tuple[float, float]:
+            return (max(0.0, 1.0 - k * (1.0 - r[0])), 1.0 + k * (r[1] - 1.0))
+
+        return replace(self, link_mass_scale=about_one(self.link_mass_scale), com_offset_m=k * self.com_offset_m,
+                       friction_scale=about_one(self.friction_scale), kp_scale=about_one(self.kp_scale),
+                       kd_scale=about_one(self.kd_scale),
+                       extra_command_delay=(self.extra_command_delay[0], round(k * self.extra_command_delay[1])))
 
 
 class Randomizer:

@@ -11,11 +11,13 @@ COLUMNS = ("controller", "conditions", "episodes", "success", "falls", "directio
            "final tilt median", "ball speed median", "command")
 
 
-def _percent(rate: float, interval: list[float]) -> str:
+def format_rate(rate: float, interval: list[float]) -> str:
+    """``12 % [8, 19]``: a rate and its interval, in percent."""
     return f"{100 * rate:.0f} % [{100 * interval[0]:.0f}, {100 * interval[1]:.0f}]"
 
 
-def _number(value: float | None, unit: str, digits: int = 1) -> str:
+def format_number(value: float | None, unit: str, digits: int = 1) -> str:
+    """A value with its unit, ``–`` where it is undefined."""
     return "–" if value is None or not math.isfinite(value) else f"{value:.{digits}f} {unit}"
 
 
@@ -31,10 +33,11 @@ def row(record: dict) -> list[str]:
     conditions = (f"{config['noise']} noise, {config['ball_obs']}, {'randomized' if config['randomize'] else 'nominal'}"
                   f" robot, {config['timing']}")
     return [config["controller"], conditions, str(agg["episodes"]),
-            _percent(agg["success_rate"], agg["success_rate_ci95"]), _percent(agg["fall_rate"], agg["fall_rate_ci95"]),
-            _number(agg["direction_error_deg_median"], "°"),
-            _number(agg["peak_tilt_deg_median"], "°"), _number(agg["final_tilt_deg_median"], "°"),
-            _number(agg["ball_speed_mps_median"], "m/s", 2), f"`{command(config)}`"]
+            format_rate(agg["success_rate"], agg["success_rate_ci95"]),
+            format_rate(agg["fall_rate"], agg["fall_rate_ci95"]),
+            format_number(agg["direction_error_deg_median"], "°"),
+            format_number(agg["peak_tilt_deg_median"], "°"), format_number(agg["final_tilt_deg_median"], "°"),
+            format_number(agg["ball_speed_mps_median"], "m/s", 2), f"`{command(config)}`"]
 
 
 def markdown(paths: list[Path]) -> str:

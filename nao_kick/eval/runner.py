@@ -18,6 +18,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from nao_kick.controllers import make_controller
+from nao_kick.controllers.registry import Controller
 from nao_kick.env.kick_env import NaoKickEnv
 from nao_kick.env.kick_metrics import METRIC_KEYS
 from nao_kick.eval.metrics import aggregate
@@ -72,32 +73,37 @@ class EvalResult:
         write_json_atomic(path, self.to_json())
 
 
+def play(env: NaoKickEnv, controller: Controller, seed: int, options: dict | None = None) -> dict:
+    """One seeded episode of ``controller`` on ``env`` (``options`` as ``env.reset`` takes them); its row
+    (``EPISODE_KEYS``)."""
+    obs, info = env.reset(seed=seed, options=options)
+    controller.reset(obs)
+    task = env.task
+    total, steps, last = 0.0, 0, info
+    while True:
+        obs, reward, terminated, truncated, last = env.step(controller.act(obs))
+        total += reward
+        steps += 1
+        if terminated or truncated:
+            break
+    row = {"seed": seed, "foot": task.foot, "ball_x_m": float(task.ball_xy[0]), "ball_y_m": float(task.ball_xy[1]),
+           "target_direction_deg": math.degrees(task.direction), "target_distance_m": task.distance,
+           "steps": steps, "duration_s": steps * env.dt, "return": total, "physics_error": last["physics_error"]}
+    if last["physics_error"]:  # no metrics after a physics failure: the episode counts as failed
+        row.update({k: math.nan for k in METRIC_KEYS})
+        row.update({"is_success": False, "fell": False, "ball_contacts": 0, "ball_touched": False,
+                    "ball_moved": False})
+    else:
+        row.update({k: last[k] for k in METRIC_KEYS})
+    return {k: row[k] for k in EPISODE_KEYS}
+
+
 def run_episode(config: EvalConfig, seed: int, env: NaoKickEnv | None = None) -> dict:
-    """One seeded episode; returns its row (``EPISODE_KEYS``)."""
+    """One seeded episode of ``config``'s controller; returns its row (``EPISODE_KEYS``)."""
     own_env = env is None
     env = env or config.make_env()
     try:
-        controller = make_controller(config.controller, env.robot_spec)
-        obs, info = env.reset(seed=seed)
-        controller.reset(obs)
-        task = env.task
-        total, steps, last = 0.0, 0, info
-        while True:
-            obs, reward, terminated, truncated, last = env.step(controller.act(obs))
-            total += reward
-            steps += 1
-            if terminated or truncated:
-                break
-        row = {"seed": seed, "foot": task.foot, "ball_x_m": float(task.ball_xy[0]), "ball_y_m": float(task.ball_xy[1]),
-               "target_direction_deg": math.degrees(task.direction), "target_distance_m": task.distance,
-               "steps": steps, "duration_s": steps * env.dt, "return": total, "physics_error": last["physics_error"]}
-        if last["physics_error"]:  # no metrics after a physics failure: the episode counts as failed
-            row.update({k: math.nan for k in METRIC_KEYS})
-            row.update({"is_success": False, "fell": False, "ball_contacts": 0, "ball_touched": False,
-                        "ball_moved": False})
-        else:
-            row.update({k: last[k] for k in METRIC_KEYS})
-        return {k: row[k] for k in EPISODE_KEYS}
+        return play(env, make_controller(config.controller, env.robot_spec), seed)
     finally:
         if own_env:
             env.close()
