@@ -192,3 +192,15 @@ def test_command_visible_in_measurements_after_round_trip(timing, cycles):
         if moved_at is None and abs(obs[sl][head] - start) > 1e-3:
             moved_at = k
     assert moved_at == cycles == env.timing.round_trip_cycles
+
+
+def test_ball_world_xy_places_the_robot_behind_a_ball_anywhere_on_the_field():
+    from nao_kick.env.scenario import KickScenario, KickTask
+
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
+    task = KickTask("left", KickScenario().nominal_spot("left"), 0.0, 3.9)
+    obs, _ = env.reset(seed=0, options={"task": task, "ball_world_xy": (-3.9, 0.0)})
+    np.testing.assert_allclose(env.sim.ball_position()[:2], (-3.9, 0.0), atol=1e-9)
+    np.testing.assert_allclose(env.sim.torso_position()[:2], np.array((-3.9, 0.0)) - task.ball_xy, atol=2e-3)
+    ball = env.observation_structure["ball_position"]
+    np.testing.assert_allclose(obs[ball[0]:ball[1]], task.ball_xy, atol=2e-3)  # the robot frame moved with it

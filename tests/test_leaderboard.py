@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+import fcntl
+import json
 import math
+import shutil
 
 import pytest
 from leaderboard_entries import MARKER_ENV
@@ -52,16 +55,26 @@ def _attempt(target: str, travel: float, offset: float, contacts: int = 1, direc
 def test_spl_scoring_best_attempt_void_touches_and_the_field_line():
     spl = protocol("spl-best-kick")
     x0 = spl.ball_world_xy[0]
+    half_length, half_width = nao.FIELD_LENGTH / 2, nao.FIELD_WIDTH / 2
     assert attempt_score(_attempt("centre mark", 3.5, 0.0), spl) == pytest.approx(0.4)
     assert attempt_score(_attempt("centre mark", 3.9, 0.0, contacts=2), spl) == pytest.approx(3.9)  # void
     # straight past the far line: scored where it crossed it (x = 4.5), 1.3 m beyond the penalty mark at 3.2
     assert rest_point(_attempt("penalty mark", 12.0, 0.0), spl) == pytest.approx((nao.FIELD_LENGTH / 2, 0.0))
     assert attempt_score(_attempt("penalty mark", 12.0, 0.0), spl) == pytest.approx(nao.PENALTY_MARK_DISTANCE)
-    assert rest_point(_attempt("centre mark", math.nan, math.nan), spl) == (x0, 0.0)  # not moved
+    # 45° to the left from (−3.9, 0): the side line y = 3 is crossed at x = −0.9
+    assert rest_point(_attempt("corner", 10.0, 45.0 - 19.654, direction=19.654), spl) == pytest.approx(
+        (x0 + half_width, half_width))
+    assert rest_point(_attempt("corner", 20.0, 180.0), spl) == pytest.approx((-half_length, 0.0))  # backwards
+    for undefined in (math.nan, None):  # NaN in memory, None in JSON: the ball did not move
+        assert rest_point(_attempt("centre mark", undefined, undefined), spl) == (x0, 0.0)
+    with pytest.raises(ValueError, match="no target"):
+        attempt_score(_attempt("moon", 1.0, 0.0), spl)
     rows = [_attempt("centre mark", 3.0, 0.0), _attempt("centre mark", 3.8, 0.0), _attempt("penalty mark", 7.0, 0.0)]
     scores = spl_scores(rows, spl)["e"]
     assert scores["targets"]["centre mark"] == pytest.approx(0.1)
-    assert scores["score_cm"] == pytest.approx(100 * (0.1 + 0.1))
+    assert scores["score_cm"] is None  # the corner was never attempted: no total, never a better one
+    rows.append(_attempt("corner", 8.92, 0.0, direction=19.654))
+    assert spl_scores(rows, spl)["e"]["score_cm"] == pytest.approx(100 * (0.1 + 0.1 + 0.0), abs=0.1)
 
 
 @pytest.fixture(scope="module")
@@ -90,10 +103,27 @@ def test_an_interrupted_run_resumes_to_the_uninterrupted_result(reference, tmp_p
     assert _by_key(rows) == _by_key(ref_rows)
 
 
-def test_a_folder_of_another_definition_is_refused(reference):
+def test_a_folder_of_another_definition_or_other_code_is_refused(reference, tmp_path):
     out, _ = reference
     with pytest.raises(ValueError, match="another definition"):
         leaderboard.run(dataclasses.replace(TINY, seed=7), [ENTRY], out, progress=False)
+    shutil.copytree(out, tmp_path / "copy")
+    header_path = tmp_path / "copy" / leaderboard.HEADER_FILE
+    header = json.loads(header_path.read_text())
+    header["provenance"]["commit"] = "0" * 40
+    header_path.write_text(json.dumps(header))
+    with pytest.raises(ValueError, match="other code or data"):
+        leaderboard.run(TINY, [ENTRY], tmp_path / "copy", progress=False)
+
+
+def test_one_runner_per_folder_and_entries_once(reference):
+    out, ref_rows = reference
+    with open(out / leaderboard.LOCK_FILE, "w") as lock:
+        fcntl.flock(lock.fileno(), fcntl.LOCK_EX)
+        with pytest.raises(ValueError, match="another leaderboard run"):
+            leaderboard.run(TINY, [ENTRY], out, progress=False)
+    rows = leaderboard.run(TINY, [ENTRY, f" {ENTRY} "], out, progress=False)  # the same entry twice: once
+    assert len(rows) == len(ref_rows) == TINY.episodes
 
 
 def test_bad_entries_and_executors_fail_before_running(tmp_path):
@@ -114,11 +144,27 @@ def test_reports_say_how_they_were_made(reference):
             "success_vs_offset.png"} <= names
     md = (out / "leaderboard.md").read_text()
     assert TINY.digest[:12] in md and ENTRY in md and "complete" in md and f"| {TINY.episodes} |" in md
+    assert TINY.digest in (out / "leaderboard.csv").read_text().splitlines()[1]
+
+
+def test_an_spl_run_reports_its_score_and_field(tmp_path):
+    spl = dataclasses.replace(protocol("spl-best-kick"), conditions=TINY.conditions, attempts=1,
+                              targets=protocol("spl-best-kick").targets[:1])
+    rows = leaderboard.run(spl, ["keyframe"], tmp_path, progress=False)
+    assert rows[0]["target"] == "centre mark" and rows[0]["ball_touched"]
+    header = json.loads((tmp_path / leaderboard.HEADER_FILE).read_text())
+    header["provenance"] = {"commit": None, "dirty": None}  # a run outside a git checkout
+    (tmp_path / leaderboard.HEADER_FILE).write_text(json.dumps(header))
+    names = {p.name for p in write_reports(tmp_path, "nao-kick leaderboard --protocol spl-best-kick")}
+    assert {"spl_field.png", "leaderboard.md"} <= names
+    score = json.loads((tmp_path / "leaderboard.json").read_text())["spl_best_kick"]["keyframe"]["score_cm"]
+    assert score == pytest.approx(100 * attempt_score(rows[0], spl))
+    assert "commit ?" in (tmp_path / "leaderboard.md").read_text()
 
 
 def test_ray_gives_the_local_numbers(tmp_path):
     ray = pytest.importorskip("ray")
-    proto = dataclasses.replace(TINY, episodes=3)
+    proto = dataclasses.replace(TINY, episodes=3, conditions=(Condition("rendered vision", randomize=1.0),))
     local = leaderboard.run(proto, ["keyframe"], tmp_path / "local", progress=False)
     try:
         remote = leaderboard.run(proto, ["keyframe"], tmp_path / "ray", workers=2, executor="ray", progress=False)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import pickle
 import subprocess
 import sys
 
@@ -39,9 +40,8 @@ def test_identification_recovers_the_nominal_robots_servos_and_is_the_shipped_on
     damped = np.array([nao.joint(n).motor in ident.damping_ratio for n in LOLA_JOINTS])
     np.testing.assert_allclose(D[damped], D_true[damped], rtol=0.15)
     for name in ("LHand", "RHand"):  # never loaded: the parameter table's design value
-        motor = nao.MOTOR_CLASSES[nao.joint(name).motor]
         assert ident.joints[name].source == "design"
-        assert pytest.approx(motor.stall_torque / 0.1) == ident.joints[name].K
+        assert pytest.approx(nao.MOTOR_CLASSES[nao.joint(name).motor].design_stiffness) == ident.joints[name].K
     shipped = ServoGains.load()
     np.testing.assert_allclose(shipped.K, K, rtol=1e-9)
     np.testing.assert_allclose(shipped.D, D, rtol=1e-9)
@@ -70,8 +70,13 @@ def test_a_robot_not_on_its_support_foot_fails_the_identification(nominal):
         fit_servo_gains(rec)
 
 
-def test_the_fit_needs_no_simulator():
-    code = ("import sys, nao_kick.calibration.servos as s; "
-            "print(sorted(m for m in ('mujoco', 'gymnasium', 'cv2', 'torch') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]"
+def test_the_fit_needs_no_simulator(nominal, tmp_path):
+    """The fit runs on a recording alone (as it would on a real robot's log) without importing the simulator."""
+    rec, ident, _ = nominal
+    path = tmp_path / "recording.pkl"
+    path.write_bytes(pickle.dumps(rec))
+    code = ("import pickle, sys; from nao_kick.calibration.servos import fit_servo_gains; "
+            f"K = fit_servo_gains(pickle.loads(open({str(path)!r}, 'rb').read())).gains.K; "
+            "print(sorted(m for m in ('mujoco', 'gymnasium', 'cv2', 'torch') if m in sys.modules), K[9])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out[0] == "[]" and float(out[1]) == pytest.approx(ident.gains.K[9])

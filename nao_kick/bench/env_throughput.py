@@ -4,7 +4,7 @@
 (``substeps`` physics steps per control step, the servo targets fixed), so the ratio is what sensors,
 observation, reward and bookkeeping cost on top of physics. The machines are noisy: both are measured in
 many short rounds, alternately, and ``ratio`` compares the best round of each; ``ratio_pairwise_median`` is the
-median over the rounds of physics/env measured side by side (less optimistic, as noisy).
+median over the rounds of env/physics measured side by side (less optimistic, as noisy).
 """
 
 from __future__ import annotations

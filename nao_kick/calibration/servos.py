@@ -9,8 +9,8 @@ controllers' rigid-body model; never a simulator's forces:
    ``AVERAGE_S`` once the gyroscope says the robot has stopped swaying. In each hold the mean
    servo lag e = q_target − q̄ (encoder noise dithers the 12-bit counts) is set against the static torque the
    model predicts at the measured pose: τ = g(q) − J_cᵀ·f, with the one support foot's wrench f solved from
-   the floating base's rows (the FSRs say which foot carries the robot) and the torso's tilt from the
-   kinematics of a sole standing flat on the level floor — not from the IMU's angle estimate, whose bias
+   the floating base's rows (the FSRs confirm that the robot stands on that foot) and the torso's tilt from
+   the kinematics of a sole standing flat on the level floor — not from the IMU's angle estimate, whose bias
    (0.01 rad at nominal noise) biased the ankles' K by ±15 %. In double support only the arms' and head's
    torques are known (the two feet share the load in a way the FSRs do not fully measure). Per joint,
    e = τ/K + b (b: the encoder's offset).
@@ -46,9 +46,10 @@ MAX_RELATIVE_SE = 0.05  # a joint's own K is kept when its standard error is bel
 MIN_LAG_SPAN_COUNTS = 3.0  # … and its mean lag varied over at least this many encoder counts (below, a few mm of
 # CoM error on a light link outweigh the load: a randomized robot's wrist came out 50 % low at a 4 % SE)
 SUPPORT_LOAD_KG = 1.0  # [kg] a foot whose FSRs carry more is down; single support: the other carries less than …
-LIFTED_LOAD_KG = 0.1  # [kg] … this
+LIFTED_LOAD_SHARE = 0.05  # … this share of the two feet's load (FSR noise, clipped at 0, reads ≈ 0.2 kg at harsh)
 RAMP_S, AVERAGE_S, MAX_SETTLE_S = 0.8, 1.0, 3.0  # [s] move to a pose; average this long once it is still …
-SETTLED_GYRO = 0.02  # [rad/s] … the gyroscope's mean over SETTLE_WINDOW_S below this (waiting MAX_SETTLE_S at most)
+SETTLED_GYRO = 0.02  # [rad/s] … the gyroscope's mean over SETTLE_WINDOW_S below this (waiting MAX_SETTLE_S at
+# most: at harsh noise the gyroscope's bias keeps it waiting that long)
 SETTLE_WINDOW_S = 0.3
 SINE_HZ, SINE_AMPLITUDE, SINE_S = 1.5, 0.08, 3.0  # the damping excitation: [Hz], [rad], [s]
 LEAN = 0.25  # [rad] hip and ankle roll that bring the torso over the support foot
@@ -250,7 +251,8 @@ def fit_servo_gains(rec: Recording) -> Identification:
         loads = rec.fsr[rows].mean(axis=0)
         feet = (loads[:4].sum(), loads[4:].sum())
         support = seg.support
-        if support is not None and not (feet[support] > SUPPORT_LOAD_KG and feet[1 - support] < LIFTED_LOAD_KG):
+        lifted = feet[1 - support] < LIFTED_LOAD_SHARE * sum(feet) if support is not None else True
+        if support is not None and not (feet[support] > SUPPORT_LOAD_KG and lifted):
             raise RuntimeError(f"identification: in {seg.name!r} the FSRs read {feet[0]:.2f} / {feet[1]:.2f} kg "
                                "(left / right): the robot is not on the one foot it should stand on")
         encoders = rec.encoders[rows].mean(axis=0)

@@ -280,7 +280,10 @@ class NaoKickEnv(gym.Env, EzPickle):
         options = options or {}
         self.task = options["task"] if "task" in options else self.scenario.sample(rng["task"])
         if "ball_world_xy" in options:  # the robot stands so that the ball lies there (field coordinates [m])
-            x0, y0 = np.asarray(options["ball_world_xy"], dtype=float) - self.task.ball_xy
+            ball_world = np.asarray(options["ball_world_xy"], dtype=float)
+            if ball_world.shape != (2,) or not np.isfinite(ball_world).all():
+                raise ValueError(f"options['ball_world_xy'] must be two finite numbers [m], got {ball_world}")
+            x0, y0 = ball_world - self.task.ball_xy
         else:
             x0, y0 = mjcf.KICK_SCENE_ROBOT_XY
         self.sim.place_robot(float(x0), float(y0), 0.0)
@@ -459,7 +462,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         n, packet = NUM_LOLA_JOINTS, reading.packet
         obs[:n] = packet[:n]
         velocity = obs[n:2 * n]
-        np.subtract(packet[:n], self._last_encoder, out=velocity)
+        np.subtract(packet[:n], self._last_encoder, out=velocity)  # in float32, as the observation keeps it
         velocity *= self._inv_dt
         self._last_encoder = packet[:n]
         i = 2 * n + PACKET_SIZE - n
@@ -467,7 +470,6 @@ class NaoKickEnv(gym.Env, EzPickle):
         na = self._prev_action.size
         obs[i:i + na] = self._prev_action
         i += na
-        obs[i:i + 10] = (*ball.position, *ball.velocity, float(ball.visible), *self._command,
-                         self._step_count * self.dt)
+        obs[i:] = (*ball.position, *ball.velocity, float(ball.visible), *self._command, self._step_count * self.dt)
         self._obs = obs
         return obs

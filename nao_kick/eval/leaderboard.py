@@ -9,6 +9,8 @@ callable ``factory(robot_spec) -> controller`` (``reset(obs)``, ``act(obs)``). A
 
 from __future__ import annotations
 
+import atexit
+import fcntl
 import importlib
 import json
 import math
@@ -19,6 +21,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import IO
 
 from tqdm import tqdm
 
@@ -33,6 +36,7 @@ from nao_kick.jsonio import strict_json, write_json_atomic
 
 RESULTS_FILE = "results.jsonl"
 HEADER_FILE = "run.json"
+LOCK_FILE = ".lock"
 EXECUTORS = ("local", "ray")
 
 
@@ -97,6 +101,12 @@ def target_task(proto: Protocol, target: int) -> KickTask:
 _ENVS: dict[tuple[str, int], NaoKickEnv] = {}  # per process: one env per (protocol digest, condition)
 
 
+@atexit.register
+def _close_envs() -> None:
+    for env in _ENVS.values():
+        env.close()
+
+
 def run_job(proto: Protocol, job: Job) -> dict:
     """Run one job (in whatever process); its row: the job's fields and the episode's (``runner.EPISODE_KEYS``)."""
     env_key = (proto.digest, job.condition)
@@ -112,21 +122,39 @@ def run_job(proto: Protocol, job: Job) -> dict:
     return {"key": job.key, **asdict(job), "condition_label": proto.conditions[job.condition].label, **extra, **row}
 
 
-def load_rows(out_dir: Path) -> list[dict]:
-    """The finished rows of a run folder. A last line cut short (the process was killed while writing) is
-    dropped and the file rewritten without it, so that appending continues on a clean line."""
-    path = Path(out_dir) / RESULTS_FILE
+def _read(path: Path) -> tuple[list[dict], bool]:
+    """The rows of a results file (the first of each key) and whether every line was whole."""
+    rows, seen, whole = [], set(), True
     if not path.exists():
-        return []
-    rows, clean = [], True
-    for line in path.read_text().splitlines():
+        return rows, whole
+    data = path.read_bytes()
+    for line in data.decode().splitlines():
         try:
-            rows.append(json.loads(line))
+            row = json.loads(line)
         except json.JSONDecodeError:
-            clean = False
-    if not clean or (path.stat().st_size and not path.read_bytes().endswith(b"\n")):
+            whole = False
+            continue
+        if row["key"] not in seen:
+            seen.add(row["key"])
+            rows.append(row)
+    return rows, whole and (not data or data.endswith(b"\n"))
+
+
+def load_rows(out_dir: Path) -> list[dict]:
+    """The finished rows of a run folder, one per key (read only: a line cut short by a killed process is
+    skipped; the runner repairs the file before it appends)."""
+    return _read(Path(out_dir) / RESULTS_FILE)[0]
+
+
+def _repair(path: Path) -> list[dict]:
+    """Rewrite a results file without a line cut short (synced before the rename); returns its rows."""
+    rows, whole = _read(path)
+    if not whole:
         tmp = path.with_suffix(".tmp")
-        tmp.write_text("".join(json.dumps(r) + "\n" for r in rows))
+        with open(tmp, "w") as f:
+            f.write("".join(json.dumps(r) + "\n" for r in rows))
+            f.flush()
+            os.fsync(f.fileno())
         tmp.replace(path)
     return rows
 
@@ -141,20 +169,30 @@ def protocol_from_header(header: dict) -> Protocol:
     return Protocol(**d)
 
 
+_SAME_CODE_KEYS = ("commit", "changes_sha256", "data_sha256")  # what a resumed run must share with the folder's
+
+
 def _check_header(out_dir: Path, proto: Protocol, entries: list[str]) -> None:
-    """Write the run's header, or check that the folder holds this very protocol (entries may be added)."""
+    """Write the run's header, or check that the folder holds this very protocol, run by the same code and data
+    (entries may be added)."""
     path = out_dir / HEADER_FILE
     stands_on = {k: v for k, v in proto.definition().items() if k != "protocol"}
     definition = {"name": proto.name, "version": proto.version, "digest": proto.digest, "definition": asdict(proto),
                   "stands_on": stands_on}
+    now = provenance()
     if path.exists():
         header = json.loads(path.read_text())
         if header["protocol"]["digest"] != proto.digest:
             raise ValueError(f"{out_dir} holds a run of protocol {header['protocol']['name']!r} version "
                              f"{header['protocol']['version']} with another definition; use another --out")
+        then = header["provenance"]
+        changed = [k for k in _SAME_CODE_KEYS if then.get(k) != now.get(k)]
+        if changed:
+            raise ValueError(f"{out_dir} was run by other code or data ({', '.join(changed)} differ): resuming would "
+                             "mix results; use another --out")
         header["entries"] = list(dict.fromkeys([*header["entries"], *entries]))
     else:
-        header = {"protocol": definition, "entries": entries, "provenance": provenance()}
+        header = {"protocol": definition, "entries": entries, "provenance": now}
     write_json_atomic(path, header)
 
 
@@ -169,8 +207,12 @@ def _local(proto: Protocol, todo: list[Job], workers: int) -> Iterator[dict]:
         try:
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                failed = [f for f in done if f.exception() is not None]
                 for future in done:
-                    yield future.result()
+                    if future.exception() is None:
+                        yield future.result()  # every finished run is kept before a failure is raised
+                if failed:
+                    raise failed[0].exception()
         finally:
             for future in pending:
                 future.cancel()
@@ -204,19 +246,32 @@ def run(proto: Protocol | str, entries: list[str], out_dir: Path, workers: int =
         raise ValueError(f"executor must be one of {EXECUTORS}, got {executor!r}")
     if workers < 1:
         raise ValueError(f"workers must be ≥ 1, got {workers}")
+    entries = list(dict.fromkeys(e.strip() for e in entries if e.strip()))
     if not entries:
         raise ValueError("no entries")
     for entry in entries:
         entry_factory(entry)  # a bad name fails before anything runs
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    _check_header(out_dir, proto, entries)
-    done = {r["key"] for r in load_rows(out_dir)}
-    todo = [j for j in jobs(proto, entries) if j.key not in done]
+    with open(out_dir / LOCK_FILE, "w") as lock:
+        try:  # one runner per folder: a second would append the same runs
+            fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError as error:
+            raise ValueError(f"another leaderboard run is writing to {out_dir}") from error
+        _check_header(out_dir, proto, entries)
+        done = {r["key"] for r in _repair(out_dir / RESULTS_FILE)}  # before the file is opened for appending
+        todo = [j for j in jobs(proto, entries) if j.key not in done]
+        with open(out_dir / RESULTS_FILE, "a") as log:
+            _append(log, proto, todo, len(done), workers, executor, progress, out_dir)
+    return load_rows(out_dir)
+
+
+def _append(log: IO[str], proto: Protocol, todo: list[Job], done_before: int, workers: int, executor: str,
+            progress: bool, out_dir: Path) -> None:
+    """Run ``todo`` and append each finished row to ``log`` at once (flushed and synced)."""
     execute = _local if executor == "local" else _ray
-    with open(out_dir / RESULTS_FILE, "a") as log, \
-            tqdm(total=len(todo), desc=f"{proto.name} ({len(done)} done before)", unit="run",
-                 disable=not progress) as bar:
+    with tqdm(total=len(todo), desc=f"{proto.name} ({done_before} done before)", unit="run",
+              disable=not progress) as bar:
         try:
             for row in execute(proto, todo, workers):
                 log.write(json.dumps(strict_json(row)) + "\n")
@@ -226,4 +281,3 @@ def run(proto: Protocol | str, entries: list[str], out_dir: Path, workers: int =
         except BrokenProcessPool as error:
             raise RuntimeError(f"a worker process died ({error}); the finished runs are kept in {out_dir}: "
                                "run the same command again to resume") from error
-    return load_rows(out_dir)

@@ -19,9 +19,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from nao_kick.env.kick_metrics import DIRECTION_TOLERANCE_DEG
 from nao_kick.env.scenario import KickScenario
 from nao_kick.eval.leaderboard import HEADER_FILE, load_rows, protocol_from_header
-from nao_kick.eval.leaderboard_report import rest_point
+from nao_kick.eval.leaderboard_report import FIELD_HALF, rest_point
 from nao_kick.eval.protocols import Protocol
 from nao_kick.robot import nao_v5 as nao
 
@@ -29,9 +30,11 @@ OFFSET_BINS = 4
 
 
 def _by_entry(rows: list[dict]) -> dict[str, list[dict]]:
+    """Rows by entry, or by entry and condition where the protocol has several conditions."""
+    several = len({r["condition"] for r in rows}) > 1
     out: dict[str, list[dict]] = {}
     for row in rows:
-        out.setdefault(row["entry"], []).append(row)
+        out.setdefault(f"{row['entry']}\n{row['condition_label']}" if several else row["entry"], []).append(row)
     return dict(sorted(out.items()))
 
 
@@ -41,7 +44,8 @@ def direction_error(rows: list[dict], path: Path) -> Path:
     data = [[r["direction_error_deg"] for r in g if r.get("ball_moved") and r["direction_error_deg"] is not None]
             for g in groups.values()]
     ax.boxplot([d if d else [math.nan] for d in data], tick_labels=list(groups), showfliers=True)
-    ax.axhline(10.0, color="tab:red", lw=0.8, ls="--", label="success bound (10°)")
+    ax.axhline(DIRECTION_TOLERANCE_DEG, color="tab:red", lw=0.8, ls="--",
+               label=f"success bound ({DIRECTION_TOLERANCE_DEG:g}°)")
     ax.set_ylabel("direction error [deg]")
     ax.set_title("Direction error (balls that moved)")
     ax.legend(loc="upper right", fontsize=8)
@@ -74,6 +78,7 @@ def success_vs_offset(rows: list[dict], path: Path) -> Path:
                 yc, xc = 500 * (y_edges[j] + y_edges[j + 1]), 500 * (x_edges[i] + x_edges[i + 1])
                 ax.text(yc, xc, f"{int(hits[i, j])}/{int(counts[i, j])}", ha="center", va="center", fontsize=7,
                         color="white")
+        ax.invert_xaxis()  # + y (left) on the left, as seen from above with the robot facing up
         ax.set_title(entry, fontsize=9)
         ax.set_xlabel("ball y offset [mm] (+ left)")
         ax.set_ylabel("ball x offset [mm] (+ ahead)")
@@ -84,7 +89,7 @@ def success_vs_offset(rows: list[dict], path: Path) -> Path:
 
 
 def _field(ax: plt.Axes) -> None:
-    hl, hw = nao.FIELD_LENGTH / 2, nao.FIELD_WIDTH / 2
+    hl, hw = FIELD_HALF
     line = {"color": "white", "lw": 1.2}
     ax.add_patch(plt.Rectangle((-hl, -hw), 2 * hl, 2 * hw, fill=False, **line))
     ax.plot([0, 0], [-hw, hw], **line)
@@ -105,8 +110,7 @@ def spl_field(rows: list[dict], proto: Protocol, path: Path) -> Path:
     _field(ax)
     bx, by = proto.ball_world_xy
     for t in proto.targets:
-        tx = bx + t.distance_m * math.cos(math.radians(t.direction_deg))
-        ty = by + t.distance_m * math.sin(math.radians(t.direction_deg))
+        tx, ty = t.point(proto.ball_world_xy)
         ax.plot(tx, ty, "x", color="red", ms=10, mew=2)
         ax.annotate(t.label, (tx, ty), textcoords="offset points", xytext=(6, 6), color="white", fontsize=8)
     ax.plot(bx, by, "o", color="white", ms=6, label="ball")

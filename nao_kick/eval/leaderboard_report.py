@@ -1,4 +1,5 @@
-"""A leaderboard run's reports: ``leaderboard.md``, ``.csv`` and ``.json`` (each saying how it was computed) and,
+"""A leaderboard run's reports: ``leaderboard.md``, ``.csv`` and ``.json`` (each naming the protocol, its version
+and digest; the Markdown and JSON also the commit and the command) and,
 with matplotlib, the plots: direction-error distributions per entry, success over the ball's offset from the
 kick spot, and (``spl-best-kick``) every attempt's rest point on the SPL field.
 """
@@ -20,22 +21,22 @@ from nao_kick.robot import nao_v5 as nao
 
 RATE_COLUMNS = ("entry", "condition", "runs", "success", "falls", "direction error median", "direction error p90",
                 "rest distance to target median", "time to contact median", "ball speed median")
+CSV_COLUMNS = ("protocol", "version", "digest", *RATE_COLUMNS, "spl score cm")
 
 
-def _field_box() -> tuple[float, float]:
-    return nao.FIELD_LENGTH / 2, nao.FIELD_WIDTH / 2
+FIELD_HALF = (nao.FIELD_LENGTH / 2, nao.FIELD_WIDTH / 2)  # [m] the field's half length and half width
 
 
 def rest_point(row: dict, proto: Protocol) -> tuple[float, float]:
     """Where an attempt's ball stopped (field coordinates [m]), or where it crossed the field line if it left
     the field (the protocol's rule); the start if it did not move."""
     x0, y0 = proto.ball_world_xy
-    travel, offset = row["ball_travel_m"], row["direction_offset_deg"]
-    if travel is None or offset is None or not math.isfinite(travel) or not math.isfinite(offset):
+    travel, offset = row["ball_travel_m"], row["direction_offset_deg"]  # None (JSON) or NaN where undefined
+    if travel is None or offset is None or not (math.isfinite(travel) and math.isfinite(offset)):
         return x0, y0
     angle = math.radians(row["target_direction_deg"] + offset)
     dx, dy = travel * math.cos(angle), travel * math.sin(angle)
-    hx, hy = _field_box()
+    hx, hy = FIELD_HALF
     s = 1.0  # the share of the path inside the field
     for d, p, h in ((dx, x0, hx), (dy, y0, hy)):
         if d > 0:
@@ -48,9 +49,10 @@ def rest_point(row: dict, proto: Protocol) -> tuple[float, float]:
 def attempt_score(row: dict, proto: Protocol) -> float:
     """An SPL attempt's score [m]: its rest point's distance to the target; a void attempt (more than one
     touch) the ball's start distance to it."""
-    target = next(t for t in proto.targets if t.label == row["target"])
-    tx = proto.ball_world_xy[0] + target.distance_m * math.cos(math.radians(target.direction_deg))
-    ty = proto.ball_world_xy[1] + target.distance_m * math.sin(math.radians(target.direction_deg))
+    target = next((t for t in proto.targets if t.label == row["target"]), None)
+    if target is None:
+        raise ValueError(f"protocol {proto.name!r} has no target {row['target']!r}")
+    tx, ty = target.point(proto.ball_world_xy)
     if row["ball_contacts"] > 1:
         return target.distance_m
     x, y = rest_point(row, proto)
@@ -58,14 +60,16 @@ def attempt_score(row: dict, proto: Protocol) -> float:
 
 
 def spl_scores(rows: list[dict], proto: Protocol) -> dict[str, dict]:
-    """Per entry: the best attempt per target [m] and the total [cm] (lower is better)."""
+    """Per entry: the best attempt per target [m] and the total [cm] (lower is better); an entry without an
+    attempt at every target has no total (None)."""
     out: dict[str, dict] = {}
     for row in rows:
         best = out.setdefault(row["entry"], {"targets": {}})["targets"]
         score = attempt_score(row, proto)
         best[row["target"]] = min(best.get(row["target"], math.inf), score)
     for entry in out.values():
-        entry["score_cm"] = 100.0 * sum(entry["targets"].values())
+        complete = all(t.label in entry["targets"] for t in proto.targets)
+        entry["score_cm"] = 100.0 * sum(entry["targets"].values()) if complete else None
     return out
 
 
@@ -107,16 +111,19 @@ def _rate_rows(result: dict) -> list[list[str]]:
 def markdown(result: dict, command: str) -> str:
     p, prov = result["protocol"], result["provenance"]
     lines = [f"Protocol `{p['name']}` version {p['version']} (definition sha256 {p['digest'][:12]}…), commit "
-             f"{prov.get('commit', '?')[:10]}{' (dirty)' if prov.get('dirty') else ''}, "
+             f"{(prov.get('commit') or '?')[:10]}{' (dirty)' if prov.get('dirty') else ''}, "
              f"{'complete' if result['complete'] else 'INCOMPLETE'}; rates with Wilson 95 % intervals. "
              f"Made by `{command}`.", ""]
     if "spl_best_kick" in result:
         targets = [t["label"] for t in p["definition"]["targets"]]
         lines += ["| entry | score [cm] (lower is better) | " + " | ".join(f"best {t} [m]" for t in targets) + " |",
                   "|" + "---|" * (2 + len(targets))]
-        for entry, s in sorted(result["spl_best_kick"].items(), key=lambda kv: kv[1]["score_cm"]):
-            lines.append(f"| {entry} | {s['score_cm']:.0f} | "
-                         + " | ".join(f"{s['targets'].get(t, math.nan):.2f}" for t in targets) + " |")
+        ranked = sorted(result["spl_best_kick"].items(),
+                        key=lambda kv: (kv[1]["score_cm"] is None, kv[1]["score_cm"] or 0.0))
+        for entry, s in ranked:
+            total = "– (a target not attempted)" if s["score_cm"] is None else f"{s['score_cm']:.0f}"
+            lines.append(f"| {entry} | {total} | "
+                         + " | ".join(format_number(s["targets"].get(t), "", 2).strip() for t in targets) + " |")
         lines.append("")
     lines += ["| " + " | ".join(RATE_COLUMNS) + " |", "|" + "---|" * len(RATE_COLUMNS)]
     lines += ["| " + " | ".join(r) + " |" for r in _rate_rows(result)]
@@ -132,8 +139,11 @@ def write_reports(out_dir: Path, command: str, plots: bool = True) -> list[Path]
     (out_dir / "leaderboard.md").write_text(markdown(result, command))
     buffer = io.StringIO()
     writer = csv.writer(buffer)
-    writer.writerow(RATE_COLUMNS)
-    writer.writerows(_rate_rows(result))
+    writer.writerow(CSV_COLUMNS)
+    p, spl = result["protocol"], result.get("spl_best_kick", {})
+    for row in _rate_rows(result):
+        score = spl.get(row[0], {}).get("score_cm")
+        writer.writerow([p["name"], p["version"], p["digest"], *row, "" if score is None else f"{score:.1f}"])
     (out_dir / "leaderboard.csv").write_text(buffer.getvalue())
     written += [out_dir / "leaderboard.md", out_dir / "leaderboard.csv"]
     if plots:

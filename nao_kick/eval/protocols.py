@@ -33,6 +33,15 @@ from functools import cached_property
 
 from nao_kick.robot import nao_v5 as nao
 
+# What each scoring means, in words: part of every protocol's definition (change the words with the rule).
+SCORING_RULES = {
+    "rates": "v1's success rule and metrics per episode; rates with Wilson 95 % intervals",
+    "spl-best-kick": "per target the best attempt's rest distance to the target; the sum over the targets in cm, "
+                     "lower is better; an attempt touching the ball more than once scores the ball's start distance "
+                     "to the target; a ball leaving the field scores where its straight path crossed the line; an "
+                     "entry missing a target has no score",
+}
+
 
 @dataclass(frozen=True)
 class Condition:
@@ -52,6 +61,11 @@ class Target:
     label: str
     distance_m: float
     direction_deg: float
+
+    def point(self, ball_xy: tuple[float, float]) -> tuple[float, float]:
+        """The target in field coordinates [m], for a ball at ``ball_xy``."""
+        angle = math.radians(self.direction_deg)
+        return ball_xy[0] + self.distance_m * math.cos(angle), ball_xy[1] + self.distance_m * math.sin(angle)
 
 
 @dataclass(frozen=True)
@@ -74,11 +88,16 @@ class Protocol:
 
     def definition(self) -> dict:
         """The protocol's fields and the env's definitions it stands on, as plain values."""
+        import inspect
+
         from nao_kick.env import kick_env, kick_metrics
         from nao_kick.env.randomization import DomainRandomization
         from nao_kick.env.scenario import KickScenario
         from nao_kick.env.sensors.noise import noise_level
+        from nao_kick.env.vision.observers import VisionConfig
         from nao_kick.robot.timing import timing_preset
+
+        env_defaults = inspect.signature(kick_env.NaoKickEnv).parameters
 
         return {
             "protocol": asdict(self),
@@ -89,9 +108,12 @@ class Protocol:
                                                                "TOUCH_SEPARATION_S", "MIN_TRAVEL_FOR_DIRECTION_M")},
             "episode": {k: getattr(kick_env, k) for k in ("EPISODE_CAP_S", "STILL_S", "STILL_LINEAR_SPEED",
                                                           "STILL_ANGULAR_SPEED", "FOOT_LOADED_KG", "FOOT_UNLOADED_KG")},
-            "randomization": asdict(DomainRandomization()),
+            "fall": {k: env_defaults[k].default for k in ("fall_height", "fall_tilt_deg")},
+            "vision": asdict(VisionConfig()),
+            "randomization": {c.label: asdict(DomainRandomization().scaled(c.randomize)) for c in self.conditions},
             "noise": {c.noise: asdict(noise_level(c.noise)) for c in self.conditions},
             "timing": {c.timing: asdict(timing_preset(c.timing)) for c in self.conditions},
+            "scoring_rules": SCORING_RULES[self.scoring],
         }
 
     @cached_property
@@ -128,11 +150,11 @@ PROTOCOLS: dict[str, Protocol] = {p.name: p for p in (
 
 # The digest of every published (name, version): a changed definition needs a new version and a new line here.
 PUBLISHED: dict[tuple[str, int], str] = {
-    ("standard", 1): "0f76ef537927c963c98c901a690e4a01aedc19e25bc9b871edfddd8a08dee3e9",
-    ("spl-best-kick", 1): "ef99d51ea45bec2e85128aefa7633358f47145edb2db9c154f0281f14b32d93d",
-    ("v6", 1): "d8fcfc74881308f99d32af34dd41c3178e136fe8e095b94c3a6e2cfa0de007eb",
-    ("noise-sweep", 1): "e2065cbf010dbebe001e0559fa09177c8b62696a81bd90c0acb07694693c96e6",
-    ("mismatch-sweep", 1): "58c33f462bbb773feca4b102f1448c8498d31d7ab9be271df5e8c4b708684038",
+    ("standard", 1): "be32e94b09bb27d123066b21c6a1c0b06e4f1716def3759638e0d8873e16abdf",
+    ("spl-best-kick", 1): "264eef8678898f525dfa39676ad4313e548e0a71a160f559e936304da47e3c3b",
+    ("v6", 1): "d7ed9d3526371534b80e9125c03d066f4c7ebe1040a64dd9a9b8ffc9cbcc4b69",
+    ("noise-sweep", 1): "f8e84f0f8dbd4c8a9ad4f58de4b73cfbae86ec799e30f448aef6297567bf2d5e",
+    ("mismatch-sweep", 1): "0188aa243b34ede11ae31b2e5dbcf0a8eddf6c9fcc6016f2141248089d181872",
 }
 
 

@@ -19,16 +19,20 @@ DATA_FOLDERS = ("wbosc", "keyframes", "vision")
 
 
 def git_commit() -> dict[str, str | bool | None]:
-    """The checkout's commit and whether it has uncommitted changes (None where it is not a git checkout)."""
+    """The checkout's commit, whether it has uncommitted changes and their SHA-256 (the diff against the commit
+    and the untracked files' names; None where it is not a git checkout)."""
     root = Path(nao_kick.__file__).resolve().parents[1]
+
+    def git(*args: str) -> bytes:
+        return subprocess.run(["git", *args], cwd=root, capture_output=True, check=True, timeout=10).stdout
+
     try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
-                                check=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=root,
-                               capture_output=True, text=True, check=True, timeout=10).stdout.strip() != ""
+        commit = git("rev-parse", "HEAD").decode().strip()
+        status = git("status", "--porcelain")
+        changes = hashlib.sha256(git("diff", "HEAD", "--binary") + status).hexdigest() if status.strip() else None
     except (OSError, subprocess.SubprocessError):
-        return {"commit": None, "dirty": None}
-    return {"commit": commit, "dirty": dirty}
+        return {"commit": None, "dirty": None, "changes_sha256": None}
+    return {"commit": commit, "dirty": bool(status.strip()), "changes_sha256": changes}
 
 
 def package_versions() -> dict[str, str | None]:

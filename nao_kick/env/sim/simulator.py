@@ -154,8 +154,8 @@ class NaoSim:
 
     def sole_loads(self) -> tuple[float, float]:
         """The true normal forces [N] on the left and right sole (the sums of their FSR quadrants)."""
-        fsr = self.data.sensordata[self._adr_fsr:self._adr_fsr + 8].tolist()
-        return sum(fsr[:4]), sum(fsr[4:])
+        a, b, c, d, e, f, g, h = self.data.sensordata[self._adr_fsr:self._adr_fsr + 8].tolist()
+        return a + b + c + d, e + f + g + h  # summed in order, as numpy sums 4 values
 
     # ----------------------------------------------------------------- step
     def step(self, q_target: np.ndarray, stiffness: np.ndarray, watch_ball: bool = True) -> CycleResult:
