@@ -43,7 +43,7 @@ figures: $(STAMP)
 			--json $(FIGURES)/1-$$c-v1.json || exit 1; done
 	$(VENV)/bin/nao-kick eval --controller wbosc-cmm --episodes 100 --seed 1000 --timing v6 --workers 2 --quiet \
 		--json $(FIGURES)/2-wbosc-cmm-v1-v6.json
-	$(VENV)/bin/nao-kick report $(FIGURES)/*.json | tee $(FIGURES)/table.md
+	$(VENV)/bin/nao-kick report $(FIGURES)/[0-9]-*.json | tee $(FIGURES)/table.md
 	$(VENV)/bin/nao-kick bench env --json $(FIGURES)/bench_env.json
 
 # the README's leaderboard tables and plots (≈ 25 min on 2 cores): standard and spl-best-kick, every entry;

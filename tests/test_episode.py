@@ -171,8 +171,9 @@ def test_every_info_metric_is_a_number_and_nan_where_undefined():
 
 
 def test_a_successful_kick_returns_clearly_more_than_standing_still_and_a_fall_less():
-    """The reward's ordering on real episodes: a kick that succeeds ≫ standing still (0) > a kick that falls."""
-    task = KickTask("right", np.array((0.27, -0.055)), 0.0, 2.0)
+    """The reward's ordering on real episodes: a kick that succeeds ≫ standing still (0) > a kick that falls.
+    (2.5 m: the nominal robot kicks farther than the randomized robots the calibration measured, 2.6 m for 2 m.)"""
+    task = KickTask("right", np.array((0.27, -0.055)), 0.0, 2.5)
     env = _oracle_env(noise="none")
     stand = _run(env, make_controller("stand", env.robot_spec), 0, task)[1]
     kick_info, kick, _, _ = _run(env, make_controller("wbosc-cmm", env.robot_spec), 0, task)

@@ -37,6 +37,11 @@ def test_cli_eval_writes_rows_and_aggregate(tmp_path, capsys):
     assert "commit" in prov and "dirty" in prov
     out_text = capsys.readouterr().out
     assert "success_rate_ci95" in out_text and "randomize=True" in out_text
+    assert main(["report", str(out)]) == 0 and "| stand | nominal noise, oracle" in capsys.readouterr().out
+    bench = tmp_path / "bench.json"
+    bench.write_text(json.dumps({"benchmark": "env", "ratio": 0.5}))
+    assert main(["report", str(out), str(bench)]) == 2  # not an evaluation record: one clear line
+    assert "not an evaluation record" in capsys.readouterr().err
 
 
 def test_parallel_and_serial_runs_agree():

@@ -115,6 +115,10 @@ class WboscConfig:
     contact_gains: tuple[float, float] = (100.0, 20.0)  # [1/s², 1/s] the feet on the ground held to where they
     # stand (flat, where they touched down): the support constraint's stabilization (see _contact_accelerations)
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
+    damping_compensation: float = 0.7  # the share of the identified servo damping D the interface feeds forward
+    # (q_des = q + (τ + c·D·q̇)/K). With all of it the kick fell in 16 % of v1's default episodes (seeds
+    # 5000–5079), with 0.85 / 0.7 / 0.5 in 6 / 3 / 4 %, success 21 / 25 / 23 / 20 % (the velocity feed-forward
+    # acts a command delay late); the simulator's own kd (the gains before the identification) amounts to ≈ 0.9
     predict_state: bool = True  # run the WBOSC on the state predicted for when the command takes effect
     backend: str = "auto"  # "compiled" (the control cycle in C++: kick_cycle.hpp) | "python" (the reference
     # modules) | "auto": compiled where it is built; both command the same kick (tests/test_wbosc_core.py)
@@ -126,6 +130,8 @@ class WboscConfig:
             raise ValueError(f"backend must be 'auto', 'compiled' or 'python', got {self.backend!r}")
         if not abs(self.torso_lean) <= MAX_TORSO_LEAN:
             raise ValueError(f"torso_lean must be within ±{MAX_TORSO_LEAN} rad, got {self.torso_lean}")
+        if not 0.0 <= self.damping_compensation <= 1.5:
+            raise ValueError(f"damping_compensation must be in [0, 1.5], got {self.damping_compensation}")
         for name in ("kick_gains", "strike_gains", "posture_gains", "torso_gains", "torso_swing_gains",
                      "contact_gains"):
             gains = getattr(self, name)
@@ -163,7 +169,8 @@ class WboscKickController:
         self.estimator = (compiled.CompiledEstimator(self.core) if use_core
                           else StateEstimator(self.dyn, spec.control_dt))
         self.balance = BALANCE_CONTROLLERS[self.config.balance]()
-        gains = ServoGains.load()
+        identified = ServoGains.load()
+        gains = ServoGains(identified.K, [self.config.damping_compensation * d for d in identified.D])
         self.interface = (BlackBoxInterface(gains) if self.config.interface == "blackbox"
                           else IntegrationInterface(gains, **self.config.interface_options))
         self.torso = (OrientationTask("torso", "torso", self.dyn, *self.config.torso_gains, axes=(0, 1))

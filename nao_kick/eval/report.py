@@ -44,5 +44,8 @@ def markdown(paths: list[Path]) -> str:
     """The table of the records at ``paths`` (in that order)."""
     lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
     for path in paths:
-        lines.append("| " + " | ".join(row(json.loads(Path(path).read_text()))) + " |")
+        record = json.loads(Path(path).read_text())
+        if not {"config", "aggregate"} <= set(record):
+            raise ValueError(f"{path} is not an evaluation record (nao-kick eval --json writes those)")
+        lines.append("| " + " | ".join(row(record)) + " |")
     return "\n".join(lines)
