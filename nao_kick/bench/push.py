@@ -1,10 +1,11 @@
 """``nao-kick bench push``: the seed report's balance experiment — standing on one foot, a ball strikes the torso.
 
 The WBOSC lifts the kick foot and holds it (the kick plan's lift phase is made long), the CoM above the support
-sole's centre (the kick itself puts it further forward, for reach); 0.6 s into single support
-the SPL ball (44 g) is thrown at the torso from the side of the support foot, at chest height, with speed v. A trial
-survives when the robot has not fallen 2 s after the strike. Balance on: the controller as shipped; balance off:
-the same controller without the balance task (joint posture and the lifted foot only). Seeds 0…n−1.
+sole's centre (the kick itself puts it further forward, for reach); 0.6 s after the foot leaves the ground a ball
+of the SPL ball's size and mass (44 g) is thrown at the torso from the side of the support foot, at chest height,
+with speed v: the env's ``Push`` disturbance (``nao_kick.env.disturbances``) with fixed draws. A trial survives
+when the robot has not fallen 2 s after the strike. Balance on: the controller as shipped; balance off: the same
+controller without the balance task (joint posture and the lifted foot only). Seeds 0…n−1.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import numpy as np
 
 from nao_kick.controllers.kick_planner import KickTiming
 from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+from nao_kick.env.disturbances import Push
 from nao_kick.env.kick_env import NaoKickEnv
 from nao_kick.env.scenario import KickTask
 from nao_kick.robot import nao_v5 as nao
@@ -21,35 +23,20 @@ STANCE_COM_X = nao.SOLE_CENTER_X  # [m] standing on one foot: the CoM above the 
 # moves it forward for reach)
 STRIKE_AFTER_LIFT_S = 0.6
 OBSERVE_S = 2.0
-STRIKE_HEIGHT = 0.36  # [m] ball centre at chest height
-START_DISTANCE = 0.3  # [m] from the torso centre when released (clear of the arm)
-IMPACT_GAP = 0.17  # [m] flight to the torso's side; the throw rises so the ball arrives at STRIKE_HEIGHT
 
 
 def trial(speed: float, balance: bool, seed: int, balance_kind: str = "cmm", noise: str = "nominal") -> bool:
     """True if the robot survives a strike at ``speed`` [m/s]."""
     timing = KickTiming(lift=STRIKE_AFTER_LIFT_S + OBSERVE_S + 1.0)
-    env = NaoKickEnv(noise=noise, ball_obs="oracle", randomize=False,
+    push = Push(speed_mps=(speed, speed), delay_s=(STRIKE_AFTER_LIFT_S, STRIKE_AFTER_LIFT_S), sides=("left",))
+    env = NaoKickEnv(noise=noise, ball_obs="oracle", randomize=False, disturbance=push,
                      max_episode_s=timing.shift + STRIKE_AFTER_LIFT_S + OBSERVE_S)
     ctrl = WboscKickController(env.robot_spec, WboscConfig(balance=balance_kind, balance_enabled=balance, timing=timing,
                                                 support_com_x=STANCE_COM_X))
-    # the ball lies far away until it is thrown; the "kick" is never executed
+    # the ball lies far away; the right foot lifts and the "kick" is never executed
     obs, info = env.reset(seed=seed, options={"task": KickTask("right", np.array((1.5, -0.3)), 0.0, 1.0)})
     ctrl.reset(obs)
-    strike_time = timing.shift + STRIKE_AFTER_LIFT_S
-    thrown = False
     while True:
-        if not thrown and env.sim.time >= strike_time:
-            sim = env.sim
-            torso = sim.torso_position()
-            side = env._robot_rot @ np.array((0.0, 1.0))  # the support (left) foot's side: towards the robot's left
-            qpos = sim.data.qpos[sim._ball_qpos]
-            qpos[:3] = (*(torso[:2] + START_DISTANCE * side), STRIKE_HEIGHT)
-            qvel = sim.data.qvel[sim._ball_qvel]
-            qvel[:] = 0.0
-            qvel[:2] = -speed * side
-            qvel[2] = 0.5 * 9.81 * IMPACT_GAP / max(speed, 0.1)  # a parabola back to chest height at impact
-            thrown = True
         obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
         if terminated or truncated:
             break

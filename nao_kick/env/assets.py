@@ -16,7 +16,7 @@ from nao_kick.env import mjcf
 from nao_kick.robot import nao_v5 as nao
 from nao_kick.robot.urdf import urdf_xml
 
-SCENES = ("scene", "scene_kick", "scene_stand")
+SCENES = ("scene", "scene_kick", "scene_kick_push", "scene_stand")
 
 
 def model_dir() -> Path:
@@ -69,6 +69,7 @@ and the table disagree.
 | `nao.xml` | the robot alone: 26 hinge joints + free joint, 25 `dcmotor` servos in LoLA order, sensors |
 | `scene.xml` | the robot on a plain floor, `home` keyframe |
 | `scene_kick.xml` | the robot on the SPL field (9 × 6 m, goals) with the SPL ball, `home` keyframe |
+| `scene_kick_push.xml` | `scene_kick.xml` and a second (blue) ball beside the field, for the `push` disturbance |
 | `scene_stand.xml` | the robot on a test stand (torso welded 0.5 m up), for servo identification and interface tests |
 | `nao.urdf` | the same kinematics and inertia for Pinocchio (root `torso`, add a free-flyer) |
 
@@ -129,6 +130,10 @@ ARISING IN ANY WAY OUT OF THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE POSSI
 def _changelog() -> str:
     return f"""# Changelog
 
+## [Unreleased]
+- `scene_kick_push.xml`: the kick scene with a second (blue) ball to throw at the robot (the `push`
+  disturbance). The robot and the other scenes are unchanged.
+
 ## [{nao.MODEL_VERSION}] - {nao.MODEL_DATE}
 - The upper foot box reaches forward to the sole's front (x = 0.11 m, was 0.105 m): one flat toe face. The
   protruding sole touched a kicked ball first with its top edge, below the ball's equator, and chipped it.
@@ -148,6 +153,7 @@ def generated_files() -> dict[str, str]:
         "nao.xml": mjcf.robot_xml(),
         "scene.xml": mjcf.scene_xml(height),
         "scene_kick.xml": mjcf.scene_kick_xml(height),
+        "scene_kick_push.xml": mjcf.scene_kick_xml(height, projectile=True),
         "scene_stand.xml": mjcf.scene_stand_xml(height),
         "nao.urdf": urdf_xml(),
         "README.md": _readme(),

@@ -15,6 +15,8 @@ from gymnasium.utils import EzPickle
 
 from nao_kick.env import mjcf
 from nao_kick.env.ball import BallRollout, rest_position
+from nao_kick.env.disturbances import BallMove, Disturbance, Push, Throw, disturbance_preset, draw
+from nao_kick.env.disturbances import definition as disturbance_definition
 from nao_kick.env.kick_metrics import KickTracker, tilt_deg
 from nao_kick.env.randomization import DomainRandomization, Randomizer
 from nao_kick.env.scenario import KickScenario, KickTask
@@ -48,9 +50,11 @@ _TOE_DISTANCE = 0.11
 # Closer than this [m], a toe could touch the ball within one control cycle (feet move < 5 m/s; the
 # nearest robot geom to the ball is always within this of a toe or the ball is out of reach).
 _BALL_WATCH_DISTANCE = 0.5
+# Secant-like corrections of a rolling disturbance's start speed (each simulates the roll alone, ≈ 1 ms).
+_ROLL_SPEED_ITERATIONS = 3
 # The independent random streams an episode's seed is split into (numpy SeedSequence.spawn, in this order):
 # the same seed gives the same task whatever noise, randomization or vision are switched on.
-SEED_STREAMS = ("task", "randomization", "sensors", "vision")
+SEED_STREAMS = ("task", "randomization", "sensors", "vision", "disturbance")
 
 
 def _observation_layout(n_action: int) -> dict[str, tuple[int, int]]:
@@ -145,13 +149,16 @@ class NaoKickEnv(gym.Env, EzPickle):
       ``KickScenario``.
     - ``reward_weights``: overrides of ``DEFAULT_REWARD_WEIGHTS`` by name.
     - ``fall_height`` [m], ``fall_tilt_deg`` [deg]: fall detection.
+    - ``disturbance``: None, ``"moving-ball"`` (the ball is displaced or set rolling after the command),
+      ``"push"`` (a ball is thrown at the torso during the first single support) or a ``MovingBall``/``Push``
+      (``nao_kick.env.disturbances``); ``info["disturbed"]`` says whether it has happened.
     - ``render_mode``: ``"rgb_array"`` or ``"human"`` (a viewer window; only where a display exists);
       ``render_width``/``render_height`` [px].
 
     ``reset(seed=s)`` splits the seed into independent streams (``SEED_STREAMS``): task, randomization,
-    sensor noise and vision; ``options={"task": KickTask(...)}`` sets the task instead of drawing it, and
-    ``options={"ball_world_xy": (x, y)}`` places the robot (facing +x, the opposite goal) so that the ball lies at
-    that point of the field [m] (the centre is the origin; by default the robot stands at (−2, 0)).
+    sensor noise, vision and the disturbance; ``options={"task": KickTask(...)}`` sets the task instead of drawing
+    it, and ``options={"ball_world_xy": (x, y)}`` places the robot (facing +x, the opposite goal) so that the ball
+    lies at that point of the field [m] (the centre is the origin; by default the robot stands at (−2, 0)).
 
     ## Version History
     - v1: episodes last until the robot has stood still 1 s after the kick (cap 8 s) and the ball's rest
@@ -183,10 +190,11 @@ class NaoKickEnv(gym.Env, EzPickle):
         render_width: int = 320,
         render_height: int = 240,
         vision: VisionConfig | None = None,
+        disturbance: str | Disturbance | None = None,
     ) -> None:
         EzPickle.__init__(self, timing, noise, randomize, ball_obs, control_stiffness, max_episode_s, still_s,
                           scenario, reward_weights, fall_height, fall_tilt_deg, render_mode, render_width,
-                          render_height, vision)
+                          render_height, vision, disturbance)
         self.timing = timing_preset(timing)
         self.noise = noise_level(noise)
         if ball_obs not in BALL_OBS_MODES:
@@ -218,6 +226,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         if vision is not None and not isinstance(vision, VisionConfig):
             raise ValueError(f"vision must be a VisionConfig or None, got {type(vision).__name__}")
 
+        self.disturbance = disturbance_preset(disturbance)
         self.ball_obs = ball_obs
         self.control_stiffness = bool(control_stiffness)
         self.scenario = scenario or KickScenario()
@@ -230,7 +239,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         self.render_size = (int(render_height), int(render_width))
         self.metadata = {**self.metadata, "render_fps": round(self.timing.control_hz)}
 
-        self.sim = NaoSim(self.timing, scene="scene_kick")
+        self.sim = NaoSim(self.timing, scene="scene_kick_push" if isinstance(self.disturbance, Push) else "scene_kick")
         self.sensors = SensorModel(self.noise, self.timing.sensor_delay)
         self.randomizer = Randomizer(self.sim, randomize) if randomize else None
         self.ball_observer = make_ball_observer(ball_obs, self.sim.model, vision)
@@ -251,6 +260,8 @@ class NaoKickEnv(gym.Env, EzPickle):
         self._viewer = None
         self._render_camera = mujoco.MjvCamera()
         self.task: KickTask | None = None
+        self._disturbance: BallMove | Throw | None = None  # this episode's draw, until it happens
+        self._disturbance_time = math.inf  # [s] when it happens
 
     @property
     def robot_spec(self) -> RobotSpec:
@@ -267,7 +278,8 @@ class NaoKickEnv(gym.Env, EzPickle):
                 "ball_obs": self.ball_obs, "control_stiffness": self.control_stiffness,
                 "max_episode_s": self.max_episode_s, "still_s": self.still_s,
                 "scenario": dataclasses.asdict(self.scenario), "reward_weights": dict(self.reward_weights),
-                "fall_height": self.fall_height, "fall_tilt_deg": math.degrees(math.acos(self.fall_cos_tilt))}
+                "fall_height": self.fall_height, "fall_tilt_deg": math.degrees(math.acos(self.fall_cos_tilt)),
+                "disturbance": disturbance_definition(self.disturbance) if self.disturbance else None}
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
@@ -304,14 +316,18 @@ class NaoKickEnv(gym.Env, EzPickle):
         self._fell = False
         self._feet_down = [True, True]
         self._still_since = 0.0  # [s] since when the robot stands still with both feet down
+        self._disturbed = False
         ball_p, ball_v = self.sim.ball_xy_and_velocity()
         self.tracker = KickTracker(self.task, self._robot_rot, ball_p)
         self.tracker.update(0.0, False, ball_v, tilt_deg(float(rot[2, 2])))
         self._toe_distance = self._nearest_toe_distance(*ball_p.tolist())
         self._target_error = self.tracker.rest_to_target(rest_position(ball_p, ball_v))
+        self._disturbance = (draw(self.disturbance, self.task, self.scenario, rng["disturbance"])
+                             if self.disturbance else None)
+        self._disturbance_time = self._disturbance.time_s if isinstance(self._disturbance, BallMove) else math.inf
         obs = self._observation(reading, self.ball_observer.observe(reading))
         info = {"task": self.task, **self.tracker.metrics(ball_p, False), "rest_simulated": False,
-                "physics_error": False}
+                "physics_error": False, "disturbed": False, "disturbance": self._disturbance}
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -326,6 +342,8 @@ class NaoKickEnv(gym.Env, EzPickle):
             if not np.isfinite(a).all():
                 raise ValueError(f"action contains NaN or inf at indices {np.flatnonzero(~np.isfinite(a)).tolist()}")
             np.clip(a, -1.0, 1.0, out=a)
+        if self.sim.time >= self._disturbance_time - 1e-9:
+            self._disturb()
         n = NUM_LOLA_JOINTS
         stiffness = action_to_stiffness(a[n:]) if self.control_stiffness else self._full_stiffness
         # Contacts are watched at every physics step only while a toe can reach the ball within one cycle.
@@ -337,7 +355,7 @@ class NaoKickEnv(gym.Env, EzPickle):
             terms = dict.fromkeys(self._reward_keys, 0.0)
             terms["reward_fall"] = -self.reward_weights["fall"]
             info = {**terms, **metrics, "rest_simulated": False, "physics_error": True,
-                    "physics_error_message": result.physics_error}
+                    "physics_error_message": result.physics_error, "disturbed": self._disturbed}
             return self._obs.copy(), terms["reward_fall"], True, False, info  # the last valid observation
 
         reading = self.sensors.read(self.sim)
@@ -348,6 +366,9 @@ class NaoKickEnv(gym.Env, EzPickle):
         fell_now = not self._fell and self._has_fallen(up_z)
         self._fell = self._fell or fell_now
         still = self._track_stillness(t)  # every step, before and after the touch
+        if (isinstance(self._disturbance, Throw) and self._disturbance_time == math.inf
+                and not (self._feet_down[0] and self._feet_down[1])):  # the first single support: the throw's clock
+            self._disturbance_time = t + self._disturbance.delay_s
         tracker = self.tracker
         kick_over = (tracker.contacts > 0 and still
                      and t - max(self._still_since, tracker.first_contact_time) >= self.still_s - 1e-9)
@@ -379,6 +400,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         info.update(metrics)
         info["rest_simulated"] = end
         info["physics_error"] = False
+        info["disturbed"] = self._disturbed
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
@@ -418,6 +440,30 @@ class NaoKickEnv(gym.Env, EzPickle):
             self._viewer = None
 
     # ------------------------------------------------------------- helpers
+    def _disturb(self) -> None:
+        """Apply this episode's disturbance now (a ball already touched is not moved)."""
+        event, self._disturbance, self._disturbance_time = self._disturbance, None, math.inf
+        if isinstance(event, Throw):
+            self.sim.throw_projectile(*event.release(self.sim.torso_position(), self._robot_rot))
+        elif self.tracker.contacts == 0:
+            rest_world = self._robot_origin + self._robot_rot @ event.rest_xy
+            if event.mode == "displaced":
+                self.sim.place_ball(rest_world)
+            else:  # the start speed that stops the simulated ball there (the carpet's deceleration is not constant)
+                p_world, _ = self.sim.ball_xy_and_velocity()
+                velocity = self._robot_rot @ event.velocity(self._robot_rot.T @ (p_world - self._robot_origin))
+                wanted = float(np.hypot(*(rest_world - p_world)))
+                for _ in range(_ROLL_SPEED_ITERATIONS):
+                    self.sim.place_ball(p_world, velocity)
+                    rest_world = self.ball_rollout.rest_point(self.sim.model, self.sim.data)
+                    velocity = velocity * math.sqrt(wanted / max(float(np.hypot(*(rest_world - p_world))), 1e-6))
+            self.tracker.move_ball(rest_world)  # the command is relative to the ball: the target moves with it
+            self._target_error = self.tracker.rest_to_target(rest_world)
+            self._toe_distance = self._nearest_toe_distance(*self.sim.ball_xy_and_velocity()[0].tolist())
+        else:
+            return
+        self._disturbed = True
+
     def _nearest_toe_distance(self, ball_x: float, ball_y: float) -> float:
         """Horizontal distance [m] from the ball centre (world x, y [m]) to the nearer toe (front of a sole)."""
         pos, mat = self.sim.data.site_xpos, self.sim.data.site_xmat

@@ -56,6 +56,15 @@ class KickTracker:
         self.peak_tilt = 0.0
         self.tilt = 0.0
 
+    def move_ball(self, ball_start_xy: Sequence[float]) -> None:
+        """The ball was moved (``nao_kick.env.disturbances.MovingBall``) before any touch: its start is now
+        ``ball_start_xy`` (world) [m] and the target moves with it."""
+        if self.contacts:
+            raise RuntimeError("the ball was moved after it was touched")
+        self.ball_start = np.asarray(ball_start_xy, dtype=float).copy()
+        self.target_world = self.ball_start + self.task.distance * self.direction_world
+        self._start, self._target = tuple(self.ball_start.tolist()), tuple(self.target_world.tolist())
+
     def update(self, time: float, touched: bool, ball_v_xy: Sequence[float], tilt: float = 0.0) -> bool:
         """Record one control cycle (``tilt`` [deg]: the torso's now); returns True when a new touch started."""
         new_touch = False

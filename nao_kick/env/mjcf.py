@@ -27,6 +27,9 @@ _BIT_ROBOT, _BIT_ENV, _BIT_LEFT, _BIT_RIGHT = 1, 2, 4, 8
 SENSOR_BALL_CONTACT = "ball_robot_contact"
 BALL_BODY = "ball"
 BALL_GEOM = "ball"
+PROJECTILE_BODY = "projectile"  # the ball thrown at the robot (scene_kick_push)
+# Where the projectile waits until it is thrown: off the carpet, beside the field, out of the cameras' view [m].
+PROJECTILE_PARK_XY = (0.0, 6.0)
 FLOOR_GEOM = "floor"
 ROBOT_ROOT = "torso"
 # Where the robot stands in scene_kick (world = field centre, x towards the opponent goal) [m].
@@ -370,8 +373,25 @@ _KICK_BALL_QPOS = [KICK_SCENE_ROBOT_XY[0] + nao.KICK_SPOT[0], KICK_SCENE_ROBOT_X
                    nao.BALL_RADIUS, 1.0, 0.0, 0.0, 0.0]
 
 
-def _field_and_ball_xml() -> str:
-    """The SPL field (carpet, lines, goals), its light and the ball: the kick scene without the robot."""
+_PROJECTILE_MATERIAL = '    <material name="projectile" rgba="0.2 0.3 0.9 1"/>\n'
+
+
+def _projectile_xml() -> str:
+    """A second SPL-sized ball (blue, so that the ball detector never takes it for the ball), parked beside the
+    field until ``NaoSim.throw_projectile``."""
+    return f"""    <body name="{PROJECTILE_BODY}" pos="{_f(*PROJECTILE_PARK_XY, nao.BALL_RADIUS)}">
+      <freejoint name="{PROJECTILE_BODY}"/>
+      <geom name="{PROJECTILE_BODY}" type="sphere" size="{nao.BALL_RADIUS:.10g}" mass="{nao.BALL_MASS:.10g}"
+            material="projectile" condim="6" priority="1" friction="0.7 0.005 {BALL_ROLLING_FRICTION:.10g}"
+            contype="{_BIT_ENV}" conaffinity="{_BIT_ROBOT | _BIT_ENV}"
+            solref="{BALL_CONTACT_TIMECONST:.10g} {BALL_DAMPING_RATIO:.10g}"/>
+    </body>
+"""
+
+
+def _field_and_ball_xml(projectile: bool = False) -> str:
+    """The SPL field (carpet, lines, goals), its light and the ball (and the projectile): the kick scene without
+    the robot."""
     return f"""{_VISUAL}  <asset>
     <texture name="hall" type="skybox" builtin="gradient" rgb1="0.75 0.78 0.82" rgb2="0.45 0.47 0.5"
              width="64" height="64"/>
@@ -381,7 +401,7 @@ def _field_and_ball_xml() -> str:
     <texture name="ball" type="cube" builtin="checker" rgb1="0.97 0.97 0.97" rgb2="0.08 0.08 0.08"
              width="64" height="64"/>
     <material name="ball" texture="ball"/>
-  </asset>
+{_PROJECTILE_MATERIAL if projectile else ""}  </asset>
   <worldbody>
     <light pos="0 0 4" dir="0 0 -1" directional="true" castshadow="false"/>
     <geom name="{FLOOR_GEOM}" type="plane" size="{_f(nao.CARPET_LENGTH / 2, nao.CARPET_WIDTH / 2, 0.05)}"
@@ -393,18 +413,21 @@ def _field_and_ball_xml() -> str:
             contype="{_BIT_ENV}" conaffinity="{_BIT_ROBOT | _BIT_ENV}"
             solref="{BALL_CONTACT_TIMECONST:.10g} {BALL_DAMPING_RATIO:.10g}"/>
     </body>
-  </worldbody>
+{_projectile_xml() if projectile else ""}  </worldbody>
 """
 
 
-def scene_kick_xml(standing_height: float) -> str:
-    """Robot on the SPL field with goals and the SPL ball (``scene_kick.xml``)."""
-    return f"""<mujoco model="nao kick scene">
+def scene_kick_xml(standing_height: float, projectile: bool = False) -> str:
+    """Robot on the SPL field with goals and the SPL ball (``scene_kick.xml``); with ``projectile`` also a second
+    ball to throw at the robot (``scene_kick_push.xml``, the ``push`` disturbance)."""
+    extra_qpos = _KICK_BALL_QPOS + ([*PROJECTILE_PARK_XY, nao.BALL_RADIUS, 1.0, 0.0, 0.0, 0.0] if projectile else [])
+    name = "nao kick scene" + (" with a projectile" if projectile else "")
+    return f"""<mujoco model="{name}">
   <include file="nao.xml"/>
-{_field_and_ball_xml()}  <sensor>
+{_field_and_ball_xml(projectile)}  <sensor>
     <contact name="{SENSOR_BALL_CONTACT}" body1="{BALL_BODY}" subtree2="{ROBOT_ROOT}" data="found"/>
   </sensor>
-{_keyframe_xml(home_robot_qpos(standing_height, KICK_SCENE_ROBOT_XY), _KICK_BALL_QPOS)}</mujoco>
+{_keyframe_xml(home_robot_qpos(standing_height, KICK_SCENE_ROBOT_XY), extra_qpos)}</mujoco>
 """
 
 

@@ -87,7 +87,7 @@ def entry_factory(entry: str) -> ControllerFactory:
 def make_env(condition: Condition) -> NaoKickEnv:
     """The env of a condition (its randomization: v1's ranges scaled by ``condition.randomize``)."""
     return NaoKickEnv(timing=condition.timing, noise=condition.noise, ball_obs=condition.ball_obs,
-                      randomize=DomainRandomization().scaled(condition.randomize))
+                      randomize=DomainRandomization().scaled(condition.randomize), disturbance=condition.disturbance)
 
 
 def target_task(proto: Protocol, target: int) -> KickTask:

@@ -17,6 +17,12 @@ definition that changes without a version bump fails a test.
   over targets of the best attempt's rest distance to the target [cm], lower is better. An attempt that
   touches the ball more than once is void and scores the ball's start distance to the target (as if not
   kicked); a ball that leaves the field scores where it crossed the line.
+- ``moving-ball`` (v1): ``standard`` with the ball moved after the command (100 episodes, seeds 0–99): 0.2–1 s
+  after it the ball is displaced or set rolling, 50/50, to a new rest point in the scenario's ball box at least
+  2 cm away; the target moves with the ball (``nao_kick.env.disturbances.MovingBall``).
+- ``push`` (v1): ``standard`` with a ball (the SPL ball's size and mass) thrown at the torso from the left or
+  right at 4–10 m/s, 0.05–0.4 s into the first single support (100 episodes, seeds 0–99;
+  ``nao_kick.env.disturbances.Push``).
 - ``v6`` (v1): ``standard`` at the V6 timing (83.3 Hz, 36 ms round trip).
 - ``noise-sweep`` (v1): ``standard`` at noise none, nominal and harsh (100 episodes each).
 - ``mismatch-sweep`` (v1): ``standard`` with the randomization ranges ×0 (the nominal robot), ×1, ×2 (100 episodes
@@ -45,13 +51,23 @@ SCORING_RULES = {
 
 @dataclass(frozen=True)
 class Condition:
-    """The conditions of one part of a protocol (``randomize``: the scale of v1's randomization ranges, 0 = off)."""
+    """The conditions of one part of a protocol (``randomize``: the scale of v1's randomization ranges, 0 = off;
+    ``disturbance``: a name of ``nao_kick.env.disturbances.DISTURBANCES`` or None)."""
 
     label: str
     noise: str = "nominal"
     ball_obs: str = "vision"
     timing: str = "v5"
     randomize: float = 1.0
+    disturbance: str | None = None
+
+    def fields(self) -> dict:
+        """The condition as plain values; fields added after the first protocols appear only where they are set,
+        so a published definition keeps its digest."""
+        out = asdict(self)
+        if out["disturbance"] is None:
+            del out["disturbance"]
+        return out
 
 
 @dataclass(frozen=True)
@@ -85,6 +101,12 @@ class Protocol:
             raise ValueError(f"protocol {self.name!r}: either scenario episodes or targets, not both or neither")
         if self.targets and (self.attempts < 1 or self.ball_world_xy is None):
             raise ValueError(f"protocol {self.name!r}: targets need attempts ≥ 1 and the ball's field position")
+        from nao_kick.env.disturbances import DISTURBANCES
+
+        for c in self.conditions:
+            if c.disturbance is not None and c.disturbance not in DISTURBANCES:
+                raise ValueError(f"protocol {self.name!r}: condition {c.label!r} has an unknown disturbance "
+                                 f"{c.disturbance!r}; known: {list(DISTURBANCES)}")
 
     def definition(self) -> dict:
         """The protocol's fields and the env's definitions it stands on, as plain values."""
@@ -99,8 +121,14 @@ class Protocol:
 
         env_defaults = inspect.signature(kick_env.NaoKickEnv).parameters
 
+        from nao_kick.env.disturbances import DISTURBANCES
+        from nao_kick.env.disturbances import definition as disturbance_definition
+
+        protocol_fields = {**asdict(self), "conditions": [c.fields() for c in self.conditions]}
+        disturbances = {c.disturbance: disturbance_definition(DISTURBANCES[c.disturbance])
+                        for c in self.conditions if c.disturbance}
         return {
-            "protocol": asdict(self),
+            "protocol": protocol_fields,
             "env": "NaoKick-v1",
             "scenario": asdict(KickScenario()),
             "success": {k: getattr(kick_metrics, k) for k in ("DIRECTION_TOLERANCE_DEG", "DISTANCE_TOLERANCE",
@@ -114,6 +142,7 @@ class Protocol:
             "noise": {c.noise: asdict(noise_level(c.noise)) for c in self.conditions},
             "timing": {c.timing: asdict(timing_preset(c.timing)) for c in self.conditions},
             "scoring_rules": SCORING_RULES[self.scoring],
+            **({"disturbances": disturbances} if disturbances else {}),
         }
 
     @cached_property
@@ -141,6 +170,8 @@ PROTOCOLS: dict[str, Protocol] = {p.name: p for p in (
              targets=(_field_target("centre mark", 0.0, 0.0, _SPL_BALL),
                       _field_target("penalty mark", _HALF - nao.PENALTY_MARK_DISTANCE, 0.0, _SPL_BALL),
                       _field_target("corner", _HALF, nao.FIELD_WIDTH / 2, _SPL_BALL))),
+    Protocol("moving-ball", 1, (Condition("moving ball", disturbance="moving-ball"),), episodes=100, seed=0),
+    Protocol("push", 1, (Condition("push", disturbance="push"),), episodes=100, seed=0),
     Protocol("v6", 1, (Condition("v6 timing", timing="v6"),), episodes=200, seed=0),
     Protocol("noise-sweep", 1, tuple(Condition(f"noise {n}", noise=n) for n in ("none", "nominal", "harsh")),
              episodes=100, seed=0),
@@ -152,6 +183,8 @@ PROTOCOLS: dict[str, Protocol] = {p.name: p for p in (
 PUBLISHED: dict[tuple[str, int], str] = {
     ("standard", 1): "be32e94b09bb27d123066b21c6a1c0b06e4f1716def3759638e0d8873e16abdf",
     ("spl-best-kick", 1): "264eef8678898f525dfa39676ad4313e548e0a71a160f559e936304da47e3c3b",
+    ("moving-ball", 1): "4b6fec7c54f1302fa226aa403631ac975d1969086aa2d9b7578afba118c9d0b9",
+    ("push", 1): "0ecd3a3f5948199c374efb2da3faafe199ddfd947f7489987acd39a007c0d8ac",
     ("v6", 1): "d7ed9d3526371534b80e9125c03d066f4c7ebe1040a64dd9a9b8ffc9cbcc4b69",
     ("noise-sweep", 1): "f8e84f0f8dbd4c8a9ad4f58de4b73cfbae86ec799e30f448aef6297567bf2d5e",
     ("mismatch-sweep", 1): "0188aa243b34ede11ae31b2e5dbcf0a8eddf6c9fcc6016f2141248089d181872",

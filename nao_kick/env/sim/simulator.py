@@ -39,7 +39,8 @@ class NaoSim:
 
     Args:
         timing: physics/control periods and command latency.
-        scene: ``scene_kick`` (field + ball) or ``scene`` (plain floor).
+        scene: ``scene_kick`` (field + ball), ``scene_kick_push`` (and a projectile), ``scene`` (plain floor) or
+            ``scene_stand`` (the torso welded in the air).
     """
 
     def __init__(self, timing: Timing, scene: str = "scene_kick") -> None:
@@ -63,6 +64,11 @@ class NaoSim:
             ball_joint = m.joint("ball")
             self._ball_qpos = slice(ball_joint.qposadr[0], ball_joint.qposadr[0] + 7)
             self._ball_qvel = slice(ball_joint.dofadr[0], ball_joint.dofadr[0] + 6)
+        self.has_projectile = mjcf.PROJECTILE_BODY in {m.body(i).name for i in range(m.nbody)}
+        if self.has_projectile:
+            joint = m.joint(mjcf.PROJECTILE_BODY)
+            self._projectile_qpos = slice(joint.qposadr[0], joint.qposadr[0] + 7)
+            self._projectile_qvel = slice(joint.dofadr[0], joint.dofadr[0] + 6)
         self.lola_qpos_adr = np.array([m.joint(n).qposadr[0] for n in LOLA_JOINTS])
         self.sole_sites = (m.site("l_sole").id, m.site("r_sole").id)
         self._pending: deque[tuple[np.ndarray, np.ndarray]] = deque()
@@ -106,6 +112,21 @@ class NaoSim:
             # rolling without slipping: ω = ẑ × v / r
             qvel[3:5] = (-v_world[1] / nao.BALL_RADIUS, v_world[0] / nao.BALL_RADIUS)
         mujoco.mj_forward(self.model, self.data)
+
+    def throw_projectile(self, p_world: np.ndarray, v_world: np.ndarray) -> None:
+        """Put the projectile's centre at ``p_world`` (3,) [m] with linear velocity ``v_world`` (3,) [m/s], not
+        spinning (``scene_kick_push`` only)."""
+        if not self.has_projectile:
+            raise ValueError("this scene has no projectile; the push disturbance needs scene_kick_push")
+        self.data.qpos[self._projectile_qpos] = (*p_world[:3], 1.0, 0.0, 0.0, 0.0)
+        qvel = self.data.qvel[self._projectile_qvel]
+        qvel[:] = 0.0
+        qvel[:3] = v_world[:3]
+        mujoco.mj_forward(self.model, self.data)
+
+    def projectile_position(self) -> np.ndarray:
+        """The projectile's centre in the world [m] (3,)."""
+        return self.data.qpos[self._projectile_qpos][:3].copy()
 
     @property
     def time(self) -> float:
