@@ -69,6 +69,12 @@ def _cmd_leaderboard(args: argparse.Namespace) -> int:
         print(f"interrupted: the finished runs are kept in {out}; the same command resumes", file=sys.stderr)
         return 130
     command = f"nao-kick leaderboard --protocol {args.protocol} --entries {','.join(entries)}"
+    if args.video:
+        from nao_kick.eval.leaderboard_video import write_videos
+        from nao_kick.eval.protocols import protocol
+
+        for path in write_videos(out, protocol(args.protocol), entries, progress=not args.quiet):
+            print(f"wrote {path}")
     for path in write_reports(out, command):
         print(f"wrote {path}")
     print((out / "leaderboard.md").read_text())
@@ -217,13 +223,16 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     lb = sub.add_parser("leaderboard", help="run entries on a versioned protocol (resumable) and write its reports")
-    lb.add_argument("--protocol", required=True, help="standard | spl-best-kick | v6 | noise-sweep | mismatch-sweep")
+    lb.add_argument("--protocol", required=True, help="standard | spl-best-kick | moving-ball | push | v6 | noise-sweep | "
+                    "mismatch-sweep")
     lb.add_argument("--entries", default=None,
                     help="comma-separated controller names or package.module:factory (default: every registered "
                          "controller)")
     lb.add_argument("--workers", type=int, default=1, help="parallel processes (Ray: CPUs for a local cluster)")
     lb.add_argument("--executor", default="local", help="local (default) | ray")
     lb.add_argument("--out", type=Path, default=None, help="run folder (default: out/leaderboard/PROTOCOL)")
+    lb.add_argument("--video", action="store_true",
+                    help="also film the first run of every entry (× condition, × target) into OUT/videos/*.mp4")
     lb.add_argument("--quiet", action="store_true", help="no progress bar")
     lb.set_defaults(func=_cmd_leaderboard)
 

@@ -8,6 +8,7 @@ import json
 import math
 import shutil
 
+import numpy as np
 import pytest
 from leaderboard_entries import MARKER_ENV
 
@@ -172,3 +173,22 @@ def test_ray_gives_the_local_numbers(tmp_path):
         ray.shutdown()
     assert any(r["ball_contacts"] for r in local)  # the kick touched the ball: a comparison through contact
     assert _by_key(remote) == _by_key(local)
+
+
+def test_video_replays_the_recorded_run_frame_by_frame(tmp_path):
+    """``--video``: the first run of each entry, replayed from its seed with the camera on, equals its recorded
+    row; the MP4 has a frame every ``FRAME_EVERY`` cycles and shows the robot moving."""
+    imageio = pytest.importorskip("imageio.v2")
+    pytest.importorskip("imageio_ffmpeg")
+    from nao_kick.eval.leaderboard_video import FRAME_EVERY, INDEX_FILE, SIZE, VIDEO_DIR, write_videos
+
+    proto = dataclasses.replace(TINY, episodes=2)
+    rows = leaderboard.run(proto, ["keyframe"], tmp_path, progress=False)
+    paths = write_videos(tmp_path, proto, ["keyframe"], progress=False)
+    assert [p.name for p in paths] == ["keyframe.mp4", INDEX_FILE]  # one video: the entry's first run
+    index = json.loads((tmp_path / VIDEO_DIR / INDEX_FILE).read_text())["keyframe.mp4"]
+    first = _by_key(rows)[index["key"]]
+    assert first["seed"] == proto.seed and index["matches_recorded_run"] is True
+    frames = imageio.mimread(paths[0], memtest=False)
+    assert len(frames) == first["steps"] // FRAME_EVERY + 1 and frames[0].shape == (SIZE[1], SIZE[0], 3)
+    assert np.abs(frames[0].astype(int) - frames[len(frames) // 3].astype(int)).mean() > 1.0  # the kick moves

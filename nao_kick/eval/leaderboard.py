@@ -16,12 +16,12 @@ import json
 import math
 import multiprocessing
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from tqdm import tqdm
 
@@ -84,10 +84,12 @@ def entry_factory(entry: str) -> ControllerFactory:
     return lambda spec: make_controller(entry, spec)
 
 
-def make_env(condition: Condition) -> NaoKickEnv:
-    """The env of a condition (its randomization: v1's ranges scaled by ``condition.randomize``)."""
+def make_env(condition: Condition, **render: Any) -> NaoKickEnv:
+    """The env of a condition (its randomization: v1's ranges scaled by ``condition.randomize``); ``render``:
+    ``render_mode`` and its size (which change nothing of the episode)."""
     return NaoKickEnv(timing=condition.timing, noise=condition.noise, ball_obs=condition.ball_obs,
-                      randomize=DomainRandomization().scaled(condition.randomize), disturbance=condition.disturbance)
+                      randomize=DomainRandomization().scaled(condition.randomize), disturbance=condition.disturbance,
+                      **render)
 
 
 def target_task(proto: Protocol, target: int) -> KickTask:
@@ -113,11 +115,16 @@ def run_job(proto: Protocol, job: Job) -> dict:
     env = _ENVS.get(env_key)
     if env is None:
         env = _ENVS[env_key] = make_env(proto.conditions[job.condition])
+    return play_job(proto, job, env)
+
+
+def play_job(proto: Protocol, job: Job, env: NaoKickEnv, on_step: Callable[[int], None] | None = None) -> dict:
+    """Play one job on an env of its condition; its row (``run_job``)."""
     controller: Controller = entry_factory(job.entry)(env.robot_spec)
     options = None
     if job.target is not None:
         options = {"task": target_task(proto, job.target), "ball_world_xy": proto.ball_world_xy}
-    row = play(env, controller, job.seed, options)
+    row = play(env, controller, job.seed, options, on_step)
     extra = {"target": proto.targets[job.target].label} if job.target is not None else {}
     return {"key": job.key, **asdict(job), "condition_label": proto.conditions[job.condition].label, **extra, **row}
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -73,17 +74,22 @@ class EvalResult:
         write_json_atomic(path, self.to_json())
 
 
-def play(env: NaoKickEnv, controller: Controller, seed: int, options: dict | None = None) -> dict:
+def play(env: NaoKickEnv, controller: Controller, seed: int, options: dict | None = None,
+         on_step: Callable[[int], None] | None = None) -> dict:
     """One seeded episode of ``controller`` on ``env`` (``options`` as ``env.reset`` takes them); its row
-    (``EPISODE_KEYS``)."""
+    (``EPISODE_KEYS``). ``on_step(steps)`` is called after the reset (0) and after every step (a video's frames)."""
     obs, info = env.reset(seed=seed, options=options)
     controller.reset(obs)
     task = env.task
     total, steps, last = 0.0, 0, info
+    if on_step is not None:
+        on_step(0)
     while True:
         obs, reward, terminated, truncated, last = env.step(controller.act(obs))
         total += reward
         steps += 1
+        if on_step is not None:
+            on_step(steps)
         if terminated or truncated:
             break
     row = {"seed": seed, "foot": task.foot, "ball_x_m": float(task.ball_xy[0]), "ball_y_m": float(task.ball_xy[1]),
