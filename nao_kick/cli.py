@@ -223,8 +223,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     lb = sub.add_parser("leaderboard", help="run entries on a versioned protocol (resumable) and write its reports")
-    lb.add_argument("--protocol", required=True, help="standard | spl-best-kick | moving-ball | push | v6 | noise-sweep | "
-                    "mismatch-sweep")
+    lb.add_argument("--protocol", required=True,
+                    help="standard | spl-best-kick | moving-ball | push | v6 | noise-sweep | mismatch-sweep")
     lb.add_argument("--entries", default=None,
                     help="comma-separated controller names or package.module:factory (default: every registered "
                          "controller)")
