@@ -38,9 +38,11 @@ def _format(value: object) -> str:
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
+    from nao_kick.eval.entries import policy_entry
     from nao_kick.eval.runner import EvalConfig, evaluate
 
-    config = EvalConfig(controller=args.controller, episodes=args.episodes, seed=args.seed, noise=args.noise,
+    controller = policy_entry(args.policy) if args.policy else args.controller
+    config = EvalConfig(controller=controller, episodes=args.episodes, seed=args.seed, noise=args.noise,
                         ball_obs=args.ball_obs, timing=args.timing, randomize=args.randomize, workers=args.workers)
     result = evaluate(config, progress=not args.quiet)
     agg = result.aggregate
@@ -58,10 +60,12 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
 def _cmd_leaderboard(args: argparse.Namespace) -> int:
     from nao_kick.controllers.registry import controller_names
+    from nao_kick.eval.entries import policy_entry
     from nao_kick.eval.leaderboard import run
     from nao_kick.eval.leaderboard_report import write_reports
 
-    entries = args.entries.split(",") if args.entries else controller_names()
+    entries = args.entries.split(",") if args.entries else ([] if args.policy else controller_names())
+    entries += [policy_entry(p) for p in args.policy]
     out = args.out or Path("out") / "leaderboard" / args.protocol
     try:
         rows = run(args.protocol, entries, out, workers=args.workers, executor=args.executor, progress=not args.quiet)
@@ -231,13 +235,17 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument("--workers", type=int, default=1, help="parallel processes (Ray: CPUs for a local cluster)")
     lb.add_argument("--executor", default="local", help="local (default) | ray")
     lb.add_argument("--out", type=Path, default=None, help="run folder (default: out/leaderboard/PROTOCOL)")
+    lb.add_argument("--policy", action="append", default=[],
+                    help="a policy folder as an entry (repeatable; with --entries, in addition to them)")
     lb.add_argument("--video", action="store_true",
                     help="also film the first run of every entry (× condition, × target) into OUT/videos/*.mp4")
     lb.add_argument("--quiet", action="store_true", help="no progress bar")
     lb.set_defaults(func=_cmd_leaderboard)
 
     ev = sub.add_parser("eval", help="evaluate a controller over seeded kick episodes (v1's conditions by default)")
-    ev.add_argument("--controller", default="stand", help="registered controller name (default: stand)")
+    ev.add_argument("--controller", default="stand",
+                    help="registered controller name, package.module:factory or policy:DIR (default: stand)")
+    ev.add_argument("--policy", default=None, help="a policy folder (the WBOSC + its residual); replaces --controller")
     ev.add_argument("--episodes", type=int, default=10)
     ev.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED+i")
     ev.add_argument("--noise", default="nominal", help="none | nominal (default) | harsh")

@@ -53,7 +53,7 @@ def test_parallel_and_serial_runs_agree():
 
 def test_cli_rejects_bad_arguments(capsys):
     assert main(["eval", "--controller", "nope", "--episodes", "1", "--quiet"]) == 2
-    assert "unknown controller 'nope'" in capsys.readouterr().err
+    assert "unknown entry 'nope'" in capsys.readouterr().err
     assert main(["eval", "--noise", "loud", "--episodes", "1", "--quiet"]) == 2
     assert "noise must be one of" in capsys.readouterr().err
     with pytest.raises(ValueError, match="episodes"):

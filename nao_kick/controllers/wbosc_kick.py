@@ -56,6 +56,10 @@ CRAMPED_BALL_X = -0.07
 CRAMPED_TURN_DEG = 12.0
 WIDE_BALL_Y = 0.02
 STEP_COM_INWARD = 0.015  # [m] see _step_com_xy
+KICK_PHASES = ("shift", "lift", "swing", "strike", "wrap", "recover", "place", "settle", "unshift", "done")
+# WboscKickController.plan_features: what the kick plan says of a control cycle (a residual policy's input)
+PLAN_FEATURES = (*(f"phase_{p}" for p in KICK_PHASES), "stepping", "kick_foot", "strike_speed_mps", "aim_rad",
+                 "kick_clock_s")
 SWING_PHASES = ("swing", "strike", "wrap")  # the kick leg swings (balance's swing_free_axes, torso_swing_gains)
 SUPPORT_MARGIN = 0.015  # [m] the desired CoP stays this far inside the sole
 MAX_TORSO_LEAN = 0.5  # [rad] the most a config may ask the torso to lean before the strike
@@ -294,6 +298,19 @@ class WboscKickController:
         self.last_qdd = qdd
         act = self.dyn.lola_v
         return self._action(self.interface.targets(joints, v[act], torque, qdd[act], self.spec.control_dt))
+
+    def plan_features(self, t: float) -> np.ndarray:
+        """The kick's plan as the last control cycle at episode time t [s] saw it (``PLAN_FEATURES``): the phase
+        one-hot, whether a support step is under way, the kick foot (+1 left, −1 right), the strike speed [m/s],
+        the aim [rad] (robot frame) and the plan's clock since the kick's start [s] (−1 before the ball is seen)."""
+        plan, step = self.plan, self.step
+        tau = t - self.plan_delay
+        out = np.zeros(len(PLAN_FEATURES))
+        out[KICK_PHASES.index(plan.phase(tau))] = 1.0
+        out[len(KICK_PHASES):] = (float(step is not None and tau < step.t_done), 1.0 if plan.foot == "left" else -1.0,
+                                  plan.foot_speed, plan.direction,
+                                  -1.0 if plan.t_start >= WAITING_START else max(tau - plan.t_start, -1.0))
+        return out
 
     def _replan(self, obs: np.ndarray, t: float) -> None:
         """A new plan at the ball's first sight, or when its estimate moved before the kick foot lifts."""

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import atexit
 import fcntl
-import importlib
 import json
 import math
 import multiprocessing
@@ -25,10 +24,11 @@ from typing import IO, Any
 
 from tqdm import tqdm
 
-from nao_kick.controllers.registry import Controller, ControllerFactory, controller_names, make_controller
+from nao_kick.controllers.registry import Controller
 from nao_kick.env.kick_env import NaoKickEnv
 from nao_kick.env.randomization import DomainRandomization
 from nao_kick.env.scenario import KickScenario, KickTask
+from nao_kick.eval.entries import entry_factory, entry_hashes
 from nao_kick.eval.protocols import Condition, Protocol, Target, protocol
 from nao_kick.eval.provenance import provenance
 from nao_kick.eval.runner import play
@@ -66,22 +66,6 @@ def jobs(proto: Protocol, entries: list[str]) -> list[Job]:
             else:
                 out += [Job(entry, c, proto.seed + i) for i in range(proto.episodes)]
     return out
-
-
-def entry_factory(entry: str) -> ControllerFactory:
-    """The factory of a registered controller name or of ``package.module:factory``; ``ValueError`` otherwise."""
-    if ":" in entry:
-        module, _, name = entry.partition(":")
-        try:
-            factory = getattr(importlib.import_module(module), name)
-        except (ImportError, AttributeError) as error:
-            raise ValueError(f"entry {entry!r}: cannot load {name!r} from {module!r} ({error})") from error
-        if not callable(factory):
-            raise ValueError(f"entry {entry!r} is not callable")
-        return factory
-    if entry not in controller_names():
-        raise ValueError(f"unknown entry {entry!r}; registered: {controller_names()} (or package.module:factory)")
-    return lambda spec: make_controller(entry, spec)
 
 
 def make_env(condition: Condition, **render: Any) -> NaoKickEnv:
@@ -197,9 +181,15 @@ def _check_header(out_dir: Path, proto: Protocol, entries: list[str]) -> None:
         if changed:
             raise ValueError(f"{out_dir} was run by other code or data ({', '.join(changed)} differ): resuming would "
                              "mix results; use another --out")
+        policies = entry_hashes(entries)
+        changed = [e for e, h in policies.items() if header.get("policies", {}).get(e, h) != h]
+        if changed:
+            raise ValueError(f"{out_dir}: the policy folder of {', '.join(changed)} changed since its runs; use "
+                             "another --out")
         header["entries"] = list(dict.fromkeys([*header["entries"], *entries]))
+        header["policies"] = {**header.get("policies", {}), **policies}
     else:
-        header = {"protocol": definition, "entries": entries, "provenance": now}
+        header = {"protocol": definition, "entries": entries, "provenance": now, "policies": entry_hashes(entries)}
     write_json_atomic(path, header)
 
 

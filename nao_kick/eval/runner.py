@@ -18,10 +18,10 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from nao_kick.controllers import make_controller
 from nao_kick.controllers.registry import Controller
 from nao_kick.env.kick_env import NaoKickEnv
 from nao_kick.env.kick_metrics import METRIC_KEYS
+from nao_kick.eval.entries import entry_factory, entry_hashes
 from nao_kick.eval.metrics import aggregate
 from nao_kick.eval.provenance import provenance
 from nao_kick.jsonio import write_json_atomic
@@ -34,7 +34,7 @@ EPISODE_KEYS = (*TASK_KEYS, *METRIC_KEYS, "steps", "duration_s", "return", "phys
 class EvalConfig:
     """What to evaluate and under which conditions (the defaults are v1's)."""
 
-    controller: str = "stand"
+    controller: str = "stand"  # an entry (nao_kick.eval.entries): a registered name, module:factory or policy:DIR
     episodes: int = 10
     seed: int = 0
     noise: str = "nominal"
@@ -63,11 +63,12 @@ class EvalResult:
     env_config: dict = field(default_factory=dict)
     backend: str | None = None  # the WBOSC's backend ("compiled" | "python"), None for other controllers
     provenance: dict = field(default_factory=provenance)
+    policies: dict = field(default_factory=dict)  # entry → SHA-256 of its policy folder (policy:DIR entries)
 
     def to_json(self) -> dict:
         return {"config": asdict(self.config), "aggregate": self.aggregate, "episodes": self.episodes,
                 "wall_time_s": self.wall_time_s, "complete": self.complete, "env": self.env_config,
-                "backend": self.backend, "provenance": self.provenance}
+                "backend": self.backend, "provenance": self.provenance, "policies": self.policies}
 
     def write_json(self, path: Path) -> None:
         """Write atomically (a partial file never replaces a good one)."""
@@ -109,7 +110,7 @@ def run_episode(config: EvalConfig, seed: int, env: NaoKickEnv | None = None) ->
     own_env = env is None
     env = env or config.make_env()
     try:
-        return play(env, make_controller(config.controller, env.robot_spec), seed)
+        return play(env, entry_factory(config.controller)(env.robot_spec), seed)
     finally:
         if own_env:
             env.close()
@@ -134,7 +135,7 @@ def describe(config: EvalConfig) -> tuple[dict, str | None]:
     start: a bad argument fails at once)."""
     env = config.make_env()
     try:
-        controller = make_controller(config.controller, env.robot_spec)
+        controller = entry_factory(config.controller)(env.robot_spec)
         return env.config(), getattr(controller, "backend", None)
     finally:
         env.close()
@@ -171,4 +172,5 @@ def evaluate(config: EvalConfig, progress: bool = True) -> EvalResult:
     if not rows:
         raise RuntimeError("evaluation interrupted before any episode finished")
     rows.sort(key=lambda r: r["seed"])
-    return EvalResult(config, rows, aggregate(rows), time.perf_counter() - start, complete, env_config, backend)
+    return EvalResult(config, rows, aggregate(rows), time.perf_counter() - start, complete, env_config, backend,
+                      policies=entry_hashes([config.controller]))

@@ -1,0 +1,139 @@
+"""The residual on the WBOSC: the untrained residual is the base bit for bit, corrections act in joint space, the
+residual env's observation and reward, and policy folders (save, load, run as an entry, refuse a mismatch)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import shutil
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import nao_kick.env  # noqa: F401  (registers the envs)
+from nao_kick.controllers import make_controller
+from nao_kick.controllers.residual import ResidualConfig, ResidualKick, frame_size
+from nao_kick.controllers.wbosc_kick import KICK_PHASES, PLAN_FEATURES
+from nao_kick.env.kick_env import NaoKickEnv
+from nao_kick.eval import leaderboard
+from nao_kick.eval.entries import entry_factory, policy_entry
+from nao_kick.eval.protocols import Condition, Protocol
+from nao_kick.eval.runner import play
+from nao_kick.robot.action import LOWER, UPPER, action_to_targets
+
+sb3 = pytest.importorskip("stable_baselines3")
+CONDITIONS = {"ball_obs": "oracle", "randomize": False, "noise": "none"}
+
+
+@pytest.fixture(scope="module")
+def untrained(tmp_path_factory):
+    """A policy folder holding an untrained, zero-initialised PPO residual (with VecNormalize statistics)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from nao_kick.training.policy_dir import save_policy
+    from nao_kick.training.residual_init import zero_residual
+
+    residual = ResidualConfig(history=2)
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("NaoKickResidual-v1", residual=residual, **CONDITIONS)]))
+    model = zero_residual(sb3.PPO("MlpPolicy", venv, n_steps=64, batch_size=32, seed=0, device="cpu"))
+    venv.reset()
+    for _ in range(20):  # statistics that are not the identity
+        venv.step(np.zeros((1, 25), np.float32))
+    out = save_policy(tmp_path_factory.mktemp("policy") / "untrained", model, "untrained", residual, "v5", venv)
+    venv.close()
+    return out
+
+
+def test_an_untrained_residual_policy_commands_the_wbosc_bit_for_bit(untrained):
+    env = NaoKickEnv(**CONDITIONS)
+    base = play(env, make_controller("wbosc-cmm", env.robot_spec), seed=4)
+    controller = entry_factory(policy_entry(untrained))(env.robot_spec)
+    actions, base_actions = [], []
+    original = controller.command
+    controller.command = lambda a: actions.append(original(a)) or actions[-1]
+    with_residual = play(env, controller, seed=4)
+    assert with_residual == base and base["ball_touched"]  # the same episode, through the kick
+    ref = make_controller("wbosc-cmm", env.robot_spec)
+    obs, _ = env.reset(seed=4)
+    ref.reset(obs)
+    for a in actions[:50]:
+        base_actions.append(ref.act(obs))
+        obs = env.step(a)[0]
+    assert all(np.array_equal(a, b) for a, b in zip(actions, base_actions, strict=False))
+
+
+def test_a_correction_moves_only_its_joint_by_its_scale_in_radians_within_the_limits():
+    env = NaoKickEnv(**CONDITIONS)
+    kick = ResidualKick(env.robot_spec, ResidualConfig(scale_rad=0.05, history=1))
+    obs, _ = env.reset(seed=0)
+    kick.reset(obs)
+    kick.observe(obs)
+    base = kick.command(np.zeros(25))
+    residual = np.zeros(25)
+    residual[3] = 1.0
+    residual[7] = -0.4
+    moved = kick.command(residual)
+    q_base, q = action_to_targets(base.astype(float)), action_to_targets(moved.astype(float))
+    untouched = np.ones(25, bool)
+    untouched[[3, 7]] = False
+    assert np.array_equal(moved[untouched], base[untouched])
+    assert q[3] - q_base[3] == pytest.approx(min(0.05, UPPER[3] - q_base[3]), abs=1e-6)
+    assert q[7] - q_base[7] == pytest.approx(max(-0.02, LOWER[7] - q_base[7]), abs=1e-6)
+    far = kick.command(np.full(25, 50.0))  # clipped to ±1, then to the joint limits
+    assert np.all(action_to_targets(far.astype(float)) <= UPPER + 1e-9)
+    with pytest.raises(ValueError, match="25 joint entries"):
+        kick.command(np.zeros(24))
+
+
+def test_the_residual_env_observes_the_wbosc_and_charges_the_residual():
+    env = gym.make("NaoKickResidual-v1", residual=ResidualConfig(history=3), residual_penalty=0.5, **CONDITIONS)
+    inner = env.unwrapped.env
+    frame = frame_size(inner.robot_spec)
+    assert env.observation_space.shape == (3 * frame,) and env.action_space.shape == (25,)
+    z, _ = env.reset(seed=1)
+    assert np.array_equal(z[:frame], z[2 * frame:])  # the history starts filled with the first frame
+    a = np.full(25, 0.2, np.float32)
+    z, reward, _, _, info = env.step(a)
+    assert info["reward_residual"] == pytest.approx(-0.5 * 0.04)
+    terms = sum(v for k, v in info.items() if k.startswith("reward_") and k != "reward_residual")
+    assert reward == pytest.approx(terms + info["reward_residual"])
+    plan = z[-len(PLAN_FEATURES):]
+    assert plan[:len(KICK_PHASES)].sum() == 1.0 and plan[KICK_PHASES.index("shift")] == 1.0  # the kick begins
+    assert plan[PLAN_FEATURES.index("kick_foot")] in (-1.0, 1.0)
+    q_base = z[-len(PLAN_FEATURES) - 25:-len(PLAN_FEATURES)]
+    assert np.all((q_base >= LOWER - 1e-6) & (q_base <= UPPER + 1e-6))
+
+
+def test_a_policy_folder_is_checked_and_run_as_a_leaderboard_entry(untrained, tmp_path):
+    from nao_kick.training.policy_dir import POLICY_FILE, read_card
+
+    with pytest.raises(ValueError, match="not a policy folder"):
+        entry_factory(policy_entry(tmp_path))
+    card = read_card(untrained)
+    other = tmp_path / "other"
+    other.mkdir()
+    for name in ("model.zip", "normalization.npz"):
+        (other / name).write_bytes((untrained / name).read_bytes())
+    (other / POLICY_FILE).write_text(json.dumps({**card, "format_version": 99}))
+    with pytest.raises(ValueError, match="version 99"):
+        entry_factory(policy_entry(other))
+    (other / POLICY_FILE).write_text(json.dumps({**card, "timing": "v6"}))
+    with pytest.raises(ValueError, match="trained at timing 'v6'"):
+        entry_factory(policy_entry(other))(NaoKickEnv(**CONDITIONS).robot_spec)
+
+    untrained = shutil.copytree(untrained, tmp_path / "copy")  # the fixture's folder stays as it is
+    proto = Protocol("one", 1, (Condition("oracle, nominal robot", ball_obs="oracle", noise="none", randomize=0.0),),
+                     episodes=1, seed=4)
+    entry = policy_entry(untrained)
+    rows = leaderboard.run(proto, [entry, "wbosc-cmm"], tmp_path / "run", progress=False)
+    by_entry = {r["entry"]: r for r in rows}
+    strip = ("key", "entry")
+    assert ({k: v for k, v in by_entry[entry].items() if k not in strip}
+            == {k: v for k, v in by_entry["wbosc-cmm"].items() if k not in strip})
+    header = json.loads((tmp_path / "run" / leaderboard.HEADER_FILE).read_text())
+    assert set(header["policies"]) == {entry}
+    card_path = untrained / POLICY_FILE
+    card_path.write_text(card_path.read_text().replace('"untrained"', '"renamed"'))
+    with pytest.raises(ValueError, match="policy folder of"):
+        leaderboard.run(dataclasses.replace(proto), [entry], tmp_path / "run", progress=False)
