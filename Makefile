@@ -46,12 +46,15 @@ figures: $(STAMP)
 	$(VENV)/bin/nao-kick report $(FIGURES)/[0-9]-*.json | tee $(FIGURES)/table.md
 	$(VENV)/bin/nao-kick bench env --json $(FIGURES)/bench_env.json
 
-# the README's leaderboard tables and plots (≈ 25 min on 2 cores): standard and spl-best-kick, every entry;
-# the runs resume if interrupted; the plots the README shows are copied to docs/leaderboard/
+# the README's leaderboard tables and plots (≈ 60 min on 2 cores): standard and spl-best-kick with every entry,
+# moving-ball and push with the kicks (stand never kicks, nor lifts a foot to be pushed); the runs resume if
+# interrupted; the plots the README shows are copied to docs/leaderboard/
 LEADERBOARD := out/leaderboard
 leaderboard: $(STAMP)
 	for p in standard spl-best-kick; do \
 		$(VENV)/bin/nao-kick leaderboard --protocol $$p --workers 2 --quiet --out $(LEADERBOARD)/$$p || exit 1; done
+	for p in moving-ball push; do $(VENV)/bin/nao-kick leaderboard --protocol $$p --entries keyframe,wbosc-cp,wbosc-cmm \
+		--workers 2 --quiet --out $(LEADERBOARD)/$$p || exit 1; done
 	mkdir -p docs/leaderboard
 	cp $(LEADERBOARD)/standard/direction_error.png $(LEADERBOARD)/standard/success_vs_offset.png \
 		$(LEADERBOARD)/spl-best-kick/spl_field.png docs/leaderboard/

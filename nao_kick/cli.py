@@ -61,17 +61,27 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 def _cmd_leaderboard(args: argparse.Namespace) -> int:
     from nao_kick.controllers.registry import controller_names
     from nao_kick.eval.entries import policy_entry
-    from nao_kick.eval.leaderboard import run
+    from nao_kick.eval.leaderboard import HEADER_FILE, load_rows, run
     from nao_kick.eval.leaderboard_report import write_reports
 
     entries = args.entries.split(",") if args.entries else ([] if args.policy else controller_names())
     entries += [policy_entry(p) for p in args.policy]
     out = args.out or Path("out") / "leaderboard" / args.protocol
-    try:
-        rows = run(args.protocol, entries, out, workers=args.workers, executor=args.executor, progress=not args.quiet)
-    except KeyboardInterrupt:
-        print(f"interrupted: the finished runs are kept in {out}; the same command resumes", file=sys.stderr)
-        return 130
+    if args.report_only:  # the reports (and videos) of the runs the folder holds; nothing runs
+        header_path = out / HEADER_FILE
+        if not header_path.exists():
+            raise ValueError(f"{out} holds no leaderboard run (no {HEADER_FILE})")
+        header = json.loads(header_path.read_text())
+        if header["protocol"]["name"] != args.protocol:
+            raise ValueError(f"{out} holds a run of protocol {header['protocol']['name']!r}, not {args.protocol!r}")
+        entries, rows = header["entries"], load_rows(out)
+    else:
+        try:
+            rows = run(args.protocol, entries, out, workers=args.workers, executor=args.executor,
+                       progress=not args.quiet)
+        except KeyboardInterrupt:
+            print(f"interrupted: the finished runs are kept in {out}; the same command resumes", file=sys.stderr)
+            return 130
     command = f"nao-kick leaderboard --protocol {args.protocol} --entries {','.join(entries)}"
     if args.video:
         from nao_kick.eval.leaderboard_video import write_videos
@@ -239,6 +249,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a policy folder as an entry (repeatable; with --entries, in addition to them)")
     lb.add_argument("--video", action="store_true",
                     help="also film the first run of every entry (× condition, × target) into OUT/videos/*.mp4")
+    lb.add_argument("--report-only", action="store_true",
+                    help="write the reports (and --video) of what OUT holds, running nothing")
     lb.add_argument("--quiet", action="store_true", help="no progress bar")
     lb.set_defaults(func=_cmd_leaderboard)
 

@@ -192,3 +192,17 @@ def test_video_replays_the_recorded_run_frame_by_frame(tmp_path):
     frames = imageio.mimread(paths[0], memtest=False)
     assert len(frames) == first["steps"] // FRAME_EVERY + 1 and frames[0].shape == (SIZE[1], SIZE[0], 3)
     assert np.abs(frames[0].astype(int) - frames[len(frames) // 3].astype(int)).mean() > 1.0  # the kick moves
+
+
+def test_report_only_writes_the_reports_of_a_folder_and_runs_nothing(reference, tmp_path, capsys):
+    from nao_kick.cli import main
+
+    out = tmp_path / "copy"
+    shutil.copytree(reference[0], out)
+    before = (out / leaderboard.RESULTS_FILE).read_bytes()
+    assert main(["leaderboard", "--protocol", "tiny", "--out", str(out), "--report-only", "--quiet"]) == 0
+    assert (out / "leaderboard.md").exists() and (out / leaderboard.RESULTS_FILE).read_bytes() == before
+    assert f"{TINY.episodes} runs" in capsys.readouterr().out
+    assert main(["leaderboard", "--protocol", "standard", "--out", str(out), "--report-only"]) == 2
+    assert "not 'standard'" in capsys.readouterr().err
+    assert main(["leaderboard", "--protocol", "tiny", "--out", str(tmp_path / "none"), "--report-only"]) == 2

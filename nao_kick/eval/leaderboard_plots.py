@@ -58,7 +58,8 @@ def direction_error(rows: list[dict], path: Path) -> Path:
 def success_vs_offset(rows: list[dict], path: Path) -> Path:
     scenario = KickScenario()
     groups = _by_entry(rows)
-    fig, axes = plt.subplots(1, len(groups), figsize=(3.2 * len(groups) + 0.8, 3.2), squeeze=False)
+    fig, axes = plt.subplots(1, len(groups), figsize=(2.9 * len(groups) + 1.6, 3.4), squeeze=False, sharey=True,
+                             layout="constrained")
     x_edges = np.linspace(*scenario.offset_x, OFFSET_BINS + 1)
     y_edges = np.linspace(*scenario.offset_y, OFFSET_BINS + 1)
     image = None
@@ -81,8 +82,8 @@ def success_vs_offset(rows: list[dict], path: Path) -> Path:
         ax.invert_xaxis()  # + y (left) on the left, as seen from above with the robot facing up
         ax.set_title(entry, fontsize=9)
         ax.set_xlabel("ball y offset [mm] (+ left)")
-        ax.set_ylabel("ball x offset [mm] (+ ahead)")
-    fig.colorbar(image, ax=axes[0].tolist(), label="success rate")
+    axes[0][0].set_ylabel("ball x offset [mm] (+ ahead)")
+    fig.colorbar(image, ax=axes[0].tolist(), label="success rate", shrink=0.9)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
@@ -112,7 +113,9 @@ def spl_field(rows: list[dict], proto: Protocol, path: Path) -> Path:
     for t in proto.targets:
         tx, ty = t.point(proto.ball_world_xy)
         ax.plot(tx, ty, "x", color="red", ms=10, mew=2)
-        ax.annotate(t.label, (tx, ty), textcoords="offset points", xytext=(6, 6), color="white", fontsize=8)
+        right = tx > FIELD_HALF[0] - 1.0  # near the far line: the label goes left, inside the plot
+        ax.annotate(t.label, (tx, ty), textcoords="offset points", xytext=(-6 if right else 6, -12 if right else 6),
+                    ha="right" if right else "left", color="white", fontsize=8)
     ax.plot(bx, by, "o", color="white", ms=6, label="ball")
     markers = "osD^v<>"
     for k, (entry, group) in enumerate(_by_entry(rows).items()):
