@@ -96,6 +96,21 @@ def _cmd_leaderboard(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train(args: argparse.Namespace) -> int:
+    from nao_kick.training.train import train
+
+    run_dir = train(args.config, seed=args.seed, timesteps=args.timesteps, out=args.out, resume=args.resume,
+                    n_envs=args.n_envs, env_id=args.env, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
+                    checkpoint_freq=args.checkpoint_freq, progress=not args.quiet,
+                    command="nao-kick " + " ".join(sys.argv[1:]))
+    record = json.loads((run_dir / "run.json").read_text())
+    last = record["segments"][-1]
+    print(f"{record['algo']} on {record['env_id']}, seed {record['seed']}: {record['timesteps']} steps, "
+          f"{last['wall_time_s']:.0f} s, {last['env_steps_per_s']:.0f} env steps/s including updates")
+    print(f"run folder: {run_dir}")
+    return 0
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from nao_kick.eval.report import markdown
 
@@ -269,6 +284,20 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--json", type=Path, default=None, help="write per-episode rows and the aggregate here")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     ev.set_defaults(func=_cmd_eval)
+
+    tr = sub.add_parser("train", help="train a policy with stable-baselines3 from a zoo-format config (resumable)")
+    tr.add_argument("--config", default="ppo", help="a YAML path or a shipped config: ppo | sac | ppo_scratch")
+    tr.add_argument("--env", default=None, help="the env id, when the config has several")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--timesteps", type=int, default=None, help="override the config's n_timesteps")
+    tr.add_argument("--n-envs", type=int, default=None, help="override the config's n_envs (processes)")
+    tr.add_argument("--out", type=Path, default=Path("out/runs"), help="where run folders go")
+    tr.add_argument("--resume", type=Path, default=None, help="a run folder: continue from its newest checkpoint")
+    tr.add_argument("--eval-freq", type=int, default=20_000, help="env steps between evaluations")
+    tr.add_argument("--eval-episodes", type=int, default=10)
+    tr.add_argument("--checkpoint-freq", type=int, default=50_000, help="env steps between checkpoints")
+    tr.add_argument("--quiet", action="store_true", help="no progress bar")
+    tr.set_defaults(func=_cmd_train)
 
     rep = sub.add_parser("report", help="a Markdown table of evaluation records (nao-kick eval --json)")
     rep.add_argument("records", type=Path, nargs="+", help="evaluation JSON files")

@@ -27,15 +27,18 @@ class NaoKickResidualEnv(gym.Env):
     """NaoKick-v1 driven by the WBOSC plus the action as its residual.
 
     Args:
-        residual: how the residual acts (``ResidualConfig``: base balance, scale [rad], history).
+        residual: how the residual acts (``ResidualConfig`` or its fields as a dict: base balance, scale [rad],
+            history).
         residual_penalty: the reward's cost of the residual's size.
         **env_kwargs: ``NaoKickEnv``'s (``ball_obs`` defaults to ``"vision_model"`` here).
     """
 
     metadata = NaoKickEnv.metadata
 
-    def __init__(self, residual: ResidualConfig | None = None, residual_penalty: float = DEFAULT_RESIDUAL_PENALTY,
-                 **env_kwargs: Any) -> None:
+    def __init__(self, residual: ResidualConfig | dict | None = None,
+                 residual_penalty: float = DEFAULT_RESIDUAL_PENALTY, **env_kwargs: Any) -> None:
+        if isinstance(residual, dict):  # from a YAML config's env_kwargs
+            residual = ResidualConfig(**residual)
         if not residual_penalty >= 0:
             raise ValueError(f"residual_penalty must be ≥ 0, got {residual_penalty!r}")
         self.env = NaoKickEnv(**{"ball_obs": "vision_model", **env_kwargs})
