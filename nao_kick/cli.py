@@ -111,6 +111,17 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from nao_kick.deploy.export import export_bundle
+
+    out = export_bundle(args.policy, args.out)
+    contract = json.loads((out / "contract.json").read_text())
+    for name, digest in contract["files"].items():
+        print(f"wrote {out / name}  sha256 {digest[:12]}…")
+    print(f"wrote {out / 'contract.json'} (policy {contract['policy']!r}, timing {contract['timing']['name']})")
+    return 0
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from nao_kick.eval.report import markdown
 
@@ -298,6 +309,11 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--checkpoint-freq", type=int, default=50_000, help="env steps between checkpoints")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(func=_cmd_train)
+
+    ex = sub.add_parser("export", help="a policy folder as a robot bundle (ONNX, numpy weights, contract)")
+    ex.add_argument("--policy", type=Path, required=True, help="a policy folder (nao-kick train's RUN/policy)")
+    ex.add_argument("--out", type=Path, required=True, help="the bundle folder")
+    ex.set_defaults(func=_cmd_export)
 
     rep = sub.add_parser("report", help="a Markdown table of evaluation records (nao-kick eval --json)")
     rep.add_argument("records", type=Path, nargs="+", help="evaluation JSON files")

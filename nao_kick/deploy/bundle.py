@@ -1,0 +1,102 @@
+"""A robot bundle (``nao-kick export``), read on the robot: numpy only, ONNX Runtime where it is installed.
+
+``load_bundle(dir)`` checks the contract's format and that every file it lists is there with its SHA-256, and
+refuses otherwise with what is wrong. ``Bundle.residual("onnx" | "numpy")`` is the exported network as a callable
+residual observation → residual action (float32): ONNX Runtime, or ``NumpyResidual``, the same arithmetic in
+numpy for robots without ONNX Runtime.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+CONTRACT_FILE = "contract.json"
+CONTRACT_FORMAT = "nao-kick-bundle"
+CONTRACT_VERSION = 1
+ONNX_FILE = "residual.onnx"
+NUMPY_FILE = "residual.npz"
+
+
+class NumpyResidual:
+    """The exported network in numpy: normalize and clip (float64), the layers (float32), then tanh or the clip to
+    [−1, 1]."""
+
+    def __init__(self, path: Path | str) -> None:
+        with np.load(path) as z:
+            self.mean, self.std, self.clip = z["mean"], z["std"], float(z["clip"])
+            self.tanh = bool(z["tanh"])
+            self.ops = [str(op) for op in z["ops"]]
+            self.params = {k: z[k] for k in z.files if k[0] in "wb" and k[1:].isdigit()}
+
+    def __call__(self, z: np.ndarray) -> np.ndarray:
+        x = np.clip((np.asarray(z, np.float32).astype(np.float64) - self.mean) / self.std, -self.clip,
+                    self.clip).astype(np.float32)
+        for i, op in enumerate(self.ops):
+            if op == "linear":
+                x = x @ self.params[f"w{i}"].T + self.params[f"b{i}"]
+            elif op == "tanh":
+                x = np.tanh(x)
+            elif op == "relu":
+                x = np.maximum(x, 0.0)
+            else:
+                raise ValueError(f"unknown layer {op!r}")
+        return (np.tanh(x) if self.tanh else np.clip(x, -1.0, 1.0)).astype(np.float32)
+
+
+class OnnxResidual:
+    """The exported network on ONNX Runtime (one thread: the control cycle's core)."""
+
+    def __init__(self, path: Path | str) -> None:
+        import onnxruntime as ort
+
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = options.inter_op_num_threads = 1
+        self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+
+    def __call__(self, z: np.ndarray) -> np.ndarray:
+        x = np.asarray(z, np.float32)
+        batch = x.reshape(1, -1) if x.ndim == 1 else x
+        out = self.session.run(None, {"observation": batch})[0]
+        return out[0] if x.ndim == 1 else out
+
+
+@dataclass
+class Bundle:
+    path: Path
+    contract: dict
+
+    def residual(self, backend: str = "onnx") -> OnnxResidual | NumpyResidual:
+        if backend == "onnx":
+            return OnnxResidual(self.path / ONNX_FILE)
+        if backend == "numpy":
+            return NumpyResidual(self.path / NUMPY_FILE)
+        raise ValueError(f"backend must be 'onnx' or 'numpy', got {backend!r}")
+
+
+def load_bundle(path: Path | str) -> Bundle:
+    """A bundle, checked (``ValueError`` naming the problem: no contract, another format, a missing or changed
+    file)."""
+    path = Path(path)
+    contract_path = path / CONTRACT_FILE
+    if not contract_path.is_file():
+        raise ValueError(f"{path} is not a bundle: no {CONTRACT_FILE}")
+    try:
+        contract = json.loads(contract_path.read_text())
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{contract_path} is not valid JSON ({error})") from error
+    if contract.get("format") != CONTRACT_FORMAT or contract.get("format_version") != CONTRACT_VERSION:
+        raise ValueError(f"{contract_path}: format {contract.get('format')!r} version "
+                         f"{contract.get('format_version')!r}; this runtime reads {CONTRACT_FORMAT!r} version "
+                         f"{CONTRACT_VERSION}")
+    for name, digest in contract.get("files", {}).items():
+        file = path / name
+        if not file.is_file():
+            raise ValueError(f"bundle {path}: {name} is missing")
+        if hashlib.sha256(file.read_bytes()).hexdigest() != digest:
+            raise ValueError(f"bundle {path}: {name} does not match the contract's SHA-256 (changed or corrupt)")
+    return Bundle(path, contract)

@@ -1,0 +1,104 @@
+"""The robot bundle: ONNX and numpy equal the SB3 policy on recorded observations; the contract; a bundle with a
+missing or changed file is refused."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import nao_kick.env  # noqa: F401  (registers the envs)
+
+sb3 = pytest.importorskip("stable_baselines3")
+pytest.importorskip("onnx")
+pytest.importorskip("onnxruntime")
+
+from nao_kick.controllers.residual import ResidualConfig  # noqa: E402
+from nao_kick.deploy.bundle import CONTRACT_FILE, NUMPY_FILE, ONNX_FILE, load_bundle  # noqa: E402
+from nao_kick.deploy.export import OPSET, export_bundle  # noqa: E402
+from nao_kick.robot.lola import LOLA_JOINTS  # noqa: E402
+from nao_kick.training.policy_dir import LoadedPolicy, save_policy  # noqa: E402
+
+CONDITIONS = {"ball_obs": "oracle", "randomize": True, "noise": "nominal"}
+RESIDUAL = ResidualConfig(history=2)
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    """≥ 1000 observations of the WBOSC kicking (a zero residual), as the robot meets them, and the VecNormalize
+    that gathered their statistics."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("NaoKickResidual-v1", residual=RESIDUAL, **CONDITIONS)]))
+    venv.seed(7)
+    venv.reset()
+    observations = []
+    while len(observations) < 1000:
+        venv.step(np.zeros((1, 25), np.float32))
+        observations.append(venv.get_original_obs()[0].copy())
+    yield venv, np.array(observations, np.float32)
+    venv.close()
+
+
+@pytest.fixture(scope="module", params=["PPO", "SAC"])
+def exported(request, recorded, tmp_path_factory):
+    """A policy whose residuals span [−1, 1] (its output layer scaled up) and its bundle."""
+    venv, observations = recorded
+    if request.param == "PPO":
+        model = sb3.PPO("MlpPolicy", venv, n_steps=64, batch_size=32, seed=0, device="cpu")
+        layer, gain = model.policy.action_net, 100.0  # SB3 initialises it at gain 0.01
+    else:
+        model = sb3.SAC("MlpPolicy", venv, buffer_size=100, seed=0, device="cpu")
+        layer, gain = model.actor.mu, 20.0
+    with __import__("torch").no_grad():
+        layer.weight.mul_(gain)
+    root = tmp_path_factory.mktemp(request.param)
+    save_policy(root / "policy", model, f"random-{request.param}", RESIDUAL, "v5", venv)
+    return root / "policy", export_bundle(root / "policy", root / "bundle"), observations
+
+
+def test_onnx_and_numpy_equal_the_sb3_policy_on_recorded_observations(exported):
+    policy_dir, bundle_dir, observations = exported
+    reference = LoadedPolicy(policy_dir)(observations)  # SB3's predict on the batch
+    assert np.abs(reference).max() > 0.9 and np.mean(np.abs(reference) > 0.99) > 0.001  # the clip is exercised
+    bundle = load_bundle(bundle_dir)
+    onnx_out = bundle.residual("onnx")(observations)
+    numpy_residual = bundle.residual("numpy")
+    numpy_out = np.array([numpy_residual(z) for z in observations])  # one at a time, as on the robot
+    assert onnx_out.dtype == np.float32 and onnx_out.shape == reference.shape
+    assert np.abs(onnx_out - reference).max() <= 1e-5
+    assert np.abs(numpy_out - reference).max() <= 1e-5
+
+
+def test_the_bundle_is_float32_opset_17_and_its_contract_says_what_to_feed(exported):
+    import onnx
+
+    _, bundle_dir, observations = exported
+    graph = onnx.load(str(bundle_dir / ONNX_FILE))
+    assert max(o.version for o in graph.opset_import if o.domain in ("", "ai.onnx")) <= OPSET
+    assert graph.graph.input[0].type.tensor_type.elem_type == onnx.TensorProto.FLOAT
+    contract = json.loads((bundle_dir / CONTRACT_FILE).read_text())
+    assert contract["lola_joints"] == list(LOLA_JOINTS) and contract["observation"]["size"] == observations.shape[1]
+    assert contract["observation"]["history"] == 2 and contract["timing"]["name"] == "v5"
+    assert set(contract["hashes"]) == {"robot_model_urdf", "servo_gains", "kick_calibration", "policy_folder"}
+    assert contract["action"]["residual_scale_rad"] == ResidualConfig().scale_rad
+
+
+def test_a_bundle_with_a_missing_or_changed_file_is_refused(exported, tmp_path):
+    import shutil
+
+    _, bundle_dir, _ = exported
+    copy = shutil.copytree(bundle_dir, tmp_path / "copy")
+    (copy / NUMPY_FILE).unlink()
+    with pytest.raises(ValueError, match=f"{NUMPY_FILE} is missing"):
+        load_bundle(copy)
+    shutil.copy(bundle_dir / NUMPY_FILE, copy / NUMPY_FILE)
+    with (copy / ONNX_FILE).open("ab") as f:
+        f.write(b"\0")
+    with pytest.raises(ValueError, match="does not match"):
+        load_bundle(copy)
+    (copy / CONTRACT_FILE).unlink()
+    with pytest.raises(ValueError, match="not a bundle"):
+        load_bundle(copy)
