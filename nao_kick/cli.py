@@ -114,11 +114,44 @@ def _cmd_train(args: argparse.Namespace) -> int:
 def _cmd_export(args: argparse.Namespace) -> int:
     from nao_kick.deploy.export import export_bundle
 
-    out = export_bundle(args.policy, args.out)
+    if (args.policy is None) == (not args.untrained):
+        raise ValueError("give --policy DIR or --untrained")
+    policy = args.policy
+    if args.untrained:
+        from nao_kick.training.policy_dir import save_untrained
+
+        policy = save_untrained(args.out / "untrained-policy", timing=args.timing)
+    out = export_bundle(policy, args.out)
     contract = json.loads((out / "contract.json").read_text())
     for name, digest in contract["files"].items():
         print(f"wrote {out / name}  sha256 {digest[:12]}…")
     print(f"wrote {out / 'contract.json'} (policy {contract['policy']!r}, timing {contract['timing']['name']})")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from nao_kick.deploy.runtime import KickRuntime, serve
+
+    runtime = KickRuntime(args.bundle, backend=args.backend, ramp_s=args.ramp_s,
+                          command=(args.direction_deg, args.distance))
+    stats = serve(runtime, args.socket)
+    times = np.array(stats.cycle_s) * 1e3
+    print(f"{stats.cycles} cycles, {stats.malformed} malformed packets, {stats.overruns} over budget, "
+          f"{stats.rate_clamped} rate-clamped; cycle median {np.median(times):.2f} ms, p99 "
+          f"{np.percentile(times, 99):.2f} ms, max {times.max():.2f} ms")
+    return 0
+
+
+def _cmd_lola_sim(args: argparse.Namespace) -> int:
+    from nao_kick.deploy.lola_sim import serve
+    from nao_kick.eval.metrics import aggregate
+
+    rows = serve(args.episodes, seed=args.seed, timing=args.timing, noise=args.noise, ball_obs=args.ball_obs,
+                 randomize=args.randomize, socket_path=args.socket, realtime=args.realtime, json_path=args.json)
+    for key, value in aggregate(rows).items():
+        print(f"  {key:34s} {_format(value)}")
     return 0
 
 
@@ -311,9 +344,33 @@ def build_parser() -> argparse.ArgumentParser:
     tr.set_defaults(func=_cmd_train)
 
     ex = sub.add_parser("export", help="a policy folder as a robot bundle (ONNX, numpy weights, contract)")
-    ex.add_argument("--policy", type=Path, required=True, help="a policy folder (nao-kick train's RUN/policy)")
+    ex.add_argument("--policy", type=Path, default=None, help="a policy folder (nao-kick train's RUN/policy)")
+    ex.add_argument("--untrained", action="store_true",
+                    help="export an untrained residual (the WBOSC alone) instead, to build and test deployment")
+    ex.add_argument("--timing", default="v6", help="--untrained: the timing preset (default v6, LoLA's)")
     ex.add_argument("--out", type=Path, required=True, help="the bundle folder")
     ex.set_defaults(func=_cmd_export)
+
+    ru = sub.add_parser("run", help="the onboard runtime: the bundle's WBOSC + residual on LoLA packets")
+    ru.add_argument("--bundle", type=Path, required=True)
+    ru.add_argument("--socket", default="/tmp/robocup", help="LoLA's socket (or nao-kick lola-sim's)")
+    ru.add_argument("--backend", default="onnx", help="onnx (ONNX Runtime) | numpy")
+    ru.add_argument("--ramp-s", type=float, default=1.0, help="stiffness ramp at start and stop [s]")
+    ru.add_argument("--direction-deg", type=float, default=0.0, help="the kick command without KickCommand packets")
+    ru.add_argument("--distance", type=float, default=2.0, help="[m] the kick command without KickCommand packets")
+    ru.set_defaults(func=_cmd_run)
+
+    ls = sub.add_parser("lola-sim", help="serve LoLA from the simulation (one client; lock-step unless --realtime)")
+    ls.add_argument("--episodes", type=int, default=20)
+    ls.add_argument("--seed", type=int, default=0)
+    ls.add_argument("--timing", default="v6")
+    ls.add_argument("--noise", default="nominal")
+    ls.add_argument("--ball-obs", default="vision")
+    ls.add_argument("--randomize", action=argparse.BooleanOptionalAction, default=True)
+    ls.add_argument("--socket", default="/tmp/robocup")
+    ls.add_argument("--realtime", action="store_true", help="pace at the control rate; a late command is skipped")
+    ls.add_argument("--json", type=Path, default=None, help="write the episodes' rows here")
+    ls.set_defaults(func=_cmd_lola_sim)
 
     rep = sub.add_parser("report", help="a Markdown table of evaluation records (nao-kick eval --json)")
     rep.add_argument("records", type=Path, nargs="+", help="evaluation JSON files")

@@ -130,6 +130,7 @@ def export_bundle(policy_dir: Path | str, out_dir: Path | str) -> Path:
                                  "ball visible (0/1), command (cos, sin, distance [m]), time since the command [s]"},
         "action": {"size": len(LOLA_JOINTS), "residual_scale_rad": residual.scale_rad,
                    "meaning": "joint targets = clip(WBOSC targets + residual_scale_rad × residual, joint limits)"},
+        "robot_spec": spec.to_json(),
         "lola_joints": list(LOLA_JOINTS),
         "timing": dataclasses.asdict(timing),
         "residual": dataclasses.asdict(residual),

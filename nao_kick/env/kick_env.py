@@ -21,12 +21,13 @@ from nao_kick.env.kick_metrics import KickTracker, tilt_deg
 from nao_kick.env.randomization import DomainRandomization, Randomizer
 from nao_kick.env.scenario import KickScenario, KickTask
 from nao_kick.env.sensors.noise import noise_level
-from nao_kick.env.sensors.sensors import GRAVITY, PACKET_SIZE, SensorModel, SensorReading
+from nao_kick.env.sensors.sensors import GRAVITY, SensorModel, SensorReading
 from nao_kick.env.sim.simulator import NaoSim
 from nao_kick.env.vision.observers import BALL_OBS_MODES, RobotFrame, VisionConfig, make_ball_observer
 from nao_kick.env.vision.tracker import BallEstimate
 from nao_kick.robot.action import action_to_stiffness, action_to_targets
 from nao_kick.robot.lola import NUM_LOLA_JOINTS
+from nao_kick.robot.observation import ObservationBuilder, observation_size
 from nao_kick.robot.spec import RobotSpec
 from nao_kick.robot.timing import timing_preset
 
@@ -252,9 +253,11 @@ class NaoKickEnv(gym.Env, EzPickle):
         self.action_space = spaces.Box(-1.0, 1.0, (n_action,), np.float32)
         self.observation_structure = _observation_layout(n_action)
         n_obs = max(end for _, end in self.observation_structure.values())
+        if n_obs != observation_size(n_action):
+            raise AssertionError("the observation layout and ObservationBuilder disagree")
         self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
+        self._observer = ObservationBuilder(n_action, self.dt)
         self._obs = np.zeros(n_obs, np.float32)
-        self._inv_dt = 1.0 / self.dt
         self._full_stiffness = np.ones(NUM_LOLA_JOINTS)
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
@@ -310,8 +313,9 @@ class NaoKickEnv(gym.Env, EzPickle):
 
         reading = self.sensors.reset(rng["sensors"], self.sim)
         self.ball_observer.reset(self.sim, reading, RobotFrame(self._robot_origin, self._robot_rot), rng["vision"])
-        self._last_encoder = reading.position
+        self._observer.reset(reading.packet)
         self._prev_action = np.zeros(self.action_space.shape, np.float64)
+        self._full_stiffness = np.ones(NUM_LOLA_JOINTS)
         self._step_count = 0
         self._fell = False
         self._feet_down = [True, True]
@@ -404,6 +408,15 @@ class NaoKickEnv(gym.Env, EzPickle):
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
+
+    def set_stiffness(self, stiffness: np.ndarray) -> None:
+        """The servos' stiffness [0, 1] (25, LoLA order) that every step applies from now on when the action
+        carries none (``control_stiffness`` False); 1 again after every reset. ``nao-kick lola-sim`` sets what its
+        client commands."""
+        s = np.asarray(stiffness, dtype=np.float64)
+        if s.shape != (NUM_LOLA_JOINTS,) or not np.isfinite(s).all():
+            raise ValueError(f"stiffness must be {NUM_LOLA_JOINTS} finite numbers, got shape {s.shape}")
+        self._full_stiffness = np.clip(s, 0.0, 1.0)
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
@@ -502,20 +515,8 @@ class NaoKickEnv(gym.Env, EzPickle):
         return bool(self.sim.data.qpos[2] < self.fall_height or up_z < self.fall_cos_tilt)
 
     def _observation(self, reading: SensorReading, ball: BallEstimate) -> np.ndarray:
-        """Fill a new observation in the order of ``observation_structure`` (a test checks the two agree); the
-        joint velocity estimate is the encoders' difference over one cycle (0 at reset)."""
-        obs = np.empty(self._obs.size, np.float32)
-        n, packet = NUM_LOLA_JOINTS, reading.packet
-        obs[:n] = packet[:n]
-        velocity = obs[n:2 * n]
-        np.subtract(packet[:n], self._last_encoder, out=velocity)  # in float32, as the observation keeps it
-        velocity *= self._inv_dt
-        self._last_encoder = packet[:n]
-        i = 2 * n + PACKET_SIZE - n
-        obs[2 * n:i] = packet[n:]  # gyroscope, accelerometer, torso angles, FSR: the packet's order
-        na = self._prev_action.size
-        obs[i:i + na] = self._prev_action
-        i += na
-        obs[i:] = (*ball.position, *ball.velocity, float(ball.visible), *self._command, self._step_count * self.dt)
-        self._obs = obs
-        return obs
+        """Fill a new observation in the order of ``observation_structure`` (``ObservationBuilder``; a test checks
+        the two agree)."""
+        self._obs = self._observer.build(reading.packet, self._prev_action, ball.position, ball.velocity,
+                                         ball.visible, self._command, self._step_count * self.dt)
+        return self._obs

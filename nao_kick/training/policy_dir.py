@@ -50,6 +50,25 @@ def save_policy(out_dir: Path | str, model: Any, name: str, residual: ResidualCo
     return out
 
 
+def save_untrained(out_dir: Path | str, timing: str = "v6", residual: ResidualConfig | None = None) -> Path:
+    """A policy folder of an untrained residual (PPO, zero output: the WBOSC alone) at ``timing``: what the
+    deployment path is built and tested with until a trained policy is released."""
+    import gymnasium as gym
+    import stable_baselines3
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    import nao_kick.env  # noqa: F401  (registers the envs)
+    from nao_kick.training.residual_init import zero_residual
+
+    residual = residual or ResidualConfig()
+    venv = DummyVecEnv([lambda: gym.make("NaoKickResidual-v1", residual=residual, timing=timing, ball_obs="oracle",
+                                         randomize=False)])
+    model = zero_residual(stable_baselines3.PPO("MlpPolicy", venv, seed=0, device="cpu"))
+    out = save_policy(out_dir, model, f"untrained-{timing}", residual, timing, info={"untrained": True})
+    venv.close()
+    return out
+
+
 def read_card(policy_dir: Path | str) -> dict:
     """``policy.json`` of a folder, checked; ``ValueError`` saying what is wrong otherwise."""
     path = Path(policy_dir) / POLICY_FILE

@@ -17,6 +17,7 @@ from nao_kick.env.sensors.noise import NoiseLevel
 from nao_kick.env.sim.simulator import NaoSim
 from nao_kick.robot.lola import NUM_LOLA_JOINTS
 from nao_kick.robot.nao_v5 import ENCODER_BITS, ENCODER_RESOLUTION  # noqa: F401  (re-exported)
+from nao_kick.robot.observation import PACKET_SIZE  # one reading, flat: position, gyroscope, …, FSR
 
 GRAVITY = 9.81  # [m/s²] FSRs report kilograms
 # LoLA's accelerometer has the opposite sign of a proper-acceleration sensor (B-Human negates it on read).
@@ -25,7 +26,6 @@ LOLA_ACCELEROMETER_SIGN = -1.0
 _NOISE_BLOCK = 256  # control cycles of white noise drawn at once
 
 
-PACKET_SIZE = NUM_LOLA_JOINTS + 3 + 3 + 2 + 8  # one reading, flat: position, gyroscope, accelerometer, angles, FSR
 
 
 @dataclass(slots=True)

@@ -1,0 +1,125 @@
+"""LoLA's packets (``shared/reference/LOLA.md``): one msgpack map each way per cycle, float32 arrays in LoLA's
+joint order. Robot side: numpy and msgpack only.
+
+``parse_sensors`` checks every key the runtime uses (present, the right length, numbers, finite) and raises
+``MalformedPacketError`` naming the problem; ``pack_command`` writes ``Position``, ``Stiffness`` and the LEDs.
+
+Keys beyond LoLA's (``EXTENSION_KEYS``) carry what the robot's own perception and behaviour give the kick: the
+ball estimate (``Ball``: x, y [m], vx, vy [m/s] in the robot frame, visible 0/1), the kick command
+(``KickCommand``: cos, sin of the direction, distance [m]) and an episode number (``Episode``, a new kick when it
+changes). ``nao-kick lola-sim`` sends them; on a robot a perception process must (or the runtime's command-line
+command and no ball are used).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import msgpack
+import numpy as np
+
+from nao_kick.robot.lola import NUM_LOLA_JOINTS
+from nao_kick.robot.observation import PACKET_SIZE
+
+SOCKET_PATH = "/tmp/robocup"
+RECEIVE_BYTES = 4096  # per recv; packets are framed by the msgpack stream, not by recv
+# the sensor keys the runtime reads, in the packet's flat order (robot.observation.PACKET_SIZE), and their lengths
+SENSOR_KEYS = (("Position", NUM_LOLA_JOINTS), ("Gyroscope", 3), ("Accelerometer", 3), ("Angles", 2), ("FSR", 8))
+TOUCH_KEY, TOUCH_LENGTH, CHEST_BUTTON = "Touch", 14, 0  # ChestBoard_Button is Touch[0]; ≥ 0.5 is pressed
+EXTENSION_KEYS = (("Ball", 5), ("KickCommand", 3), ("Episode", 1))
+LED_LENGTHS = {"Chest": 3, "LEar": 10, "REar": 10, "LEye": 24, "REye": 24, "LFoot": 3, "RFoot": 3, "Skull": 12}
+
+
+class MalformedPacketError(ValueError):
+    """A sensor packet the runtime cannot use."""
+
+
+@dataclass(frozen=True)
+class SensorFrame:
+    """One parsed sensor packet."""
+
+    packet: np.ndarray  # (PACKET_SIZE,) position, gyroscope, accelerometer, angles, FSR (robot.observation)
+    chest_button: bool
+    ball: np.ndarray | None  # (5,) x, y, vx, vy, visible — None when the packet has none
+    command: np.ndarray | None  # (3,) cos, sin, distance
+    episode: int | None
+
+
+def _floats(value: object, length: int, key: str) -> np.ndarray:
+    if not isinstance(value, list | tuple) or len(value) != length:
+        raise MalformedPacketError(f"{key}: expected {length} numbers, got {type(value).__name__} "
+                              f"of length {len(value) if isinstance(value, list | tuple) else '-'}")
+    if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+        raise MalformedPacketError(f"{key}: not all numbers")
+    array = np.array(value, dtype=np.float64)
+    if not np.isfinite(array).all():
+        raise MalformedPacketError(f"{key}: NaN or infinite values")
+    return array
+
+
+def parse_sensors(data: object) -> SensorFrame:
+    """A decoded sensor packet (the msgpack map) checked and flattened; ``MalformedPacketError`` otherwise."""
+    if not isinstance(data, dict):
+        raise MalformedPacketError(f"a sensor packet is a map, got {type(data).__name__}")
+    packet = np.empty(PACKET_SIZE)
+    i = 0
+    for key, length in SENSOR_KEYS:
+        if key not in data:
+            raise MalformedPacketError(f"{key} is missing")
+        packet[i:i + length] = _floats(data[key], length, key)
+        i += length
+    touch = data.get(TOUCH_KEY)
+    chest = False
+    if touch is not None:
+        chest = bool(_floats(touch, TOUCH_LENGTH, TOUCH_KEY)[CHEST_BUTTON] >= 0.5)
+    extras = {}
+    for key, length in EXTENSION_KEYS:
+        extras[key] = _floats(data[key], length, key) if key in data else None
+    episode = None if extras["Episode"] is None else int(extras["Episode"][0])
+    return SensorFrame(packet, chest, extras["Ball"], extras["KickCommand"], episode)
+
+
+def decode(raw: bytes) -> object:
+    """One msgpack object from bytes (``MalformedPacketError`` when they are not one)."""
+    try:
+        return msgpack.unpackb(raw, raw=False, strict_map_key=False)
+    except (ValueError, TypeError) as error:  # msgpack's unpack errors are ValueErrors
+        raise MalformedPacketError(f"not a msgpack packet ({error})") from error
+
+
+def pack_command(position: np.ndarray, stiffness: np.ndarray, chest_rgb: tuple[float, float, float]) -> bytes:
+    """The command packet: ``Position`` [rad] and ``Stiffness`` [0, 1] (25, LoLA order) as float32, the chest LED
+    showing the runtime's state, the other LEDs off, ``Sonar`` on."""
+    f32 = np.float32
+    out = {"Position": np.asarray(position, f32).tolist(), "Stiffness": np.asarray(stiffness, f32).tolist()}
+    for key, length in LED_LENGTHS.items():
+        out[key] = [float(c) for c in chest_rgb] if key == "Chest" else [0.0] * length
+    out["Sonar"] = [True, True]
+    return msgpack.packb(out, use_single_float=True)
+
+
+def pack_sensors(packet: np.ndarray, stiffness: np.ndarray, chest_button: bool = False,
+                 ball: np.ndarray | None = None, command: np.ndarray | None = None,
+                 episode: int | None = None) -> bytes:
+    """A sensor packet as LoLA writes it (``nao-kick lola-sim``), with the extension keys where given."""
+    out: dict[str, object] = {}
+    i = 0
+    for key, length in SENSOR_KEYS:
+        out[key] = [float(v) for v in np.asarray(packet[i:i + length], np.float32)]
+        i += length
+    out["Stiffness"] = np.asarray(stiffness, np.float32).tolist()
+    for key in ("Current", "Temperature"):
+        out[key] = [0.0] * NUM_LOLA_JOINTS
+    out["Status"] = [0] * NUM_LOLA_JOINTS
+    out[TOUCH_KEY] = [1.0 if chest_button else 0.0] + [0.0] * (TOUCH_LENGTH - 1)
+    out["Sonar"] = [math.inf, math.inf]
+    out["Battery"] = [1.0, 0.0, 0.0, 30.0]
+    out["RobotConfig"] = ["lola-sim", "6.0.0", "lola-sim", "6.0.0"]
+    if ball is not None:
+        out["Ball"] = np.asarray(ball, np.float32).tolist()
+    if command is not None:
+        out["KickCommand"] = np.asarray(command, np.float32).tolist()
+    if episode is not None:
+        out["Episode"] = [int(episode)]
+    return msgpack.packb(out, use_single_float=True)

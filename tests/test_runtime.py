@@ -1,0 +1,140 @@
+"""The onboard runtime: robot-side imports only, the same kick over the LoLA socket as in process, safety states,
+fuzzed packets never crash it nor send a command outside the limits, a bundle for another robot is refused."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import msgpack
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("onnxruntime")
+
+from nao_kick.deploy.lola import SENSOR_KEYS, pack_sensors
+from nao_kick.deploy.runtime import FALL_ANGLE, PROTECTIVE_STIFFNESS, KickRuntime, serve
+from nao_kick.robot.action import HOME, LOWER, UPPER
+from nao_kick.robot.observation import PACKET_SIZE
+
+CONDITIONS = {"timing": "v6", "noise": "none", "ball_obs": "oracle", "randomize": False}
+
+
+@pytest.fixture(scope="module")
+def bundle(tmp_path_factory):
+    from nao_kick.deploy.export import export_bundle
+    from nao_kick.training.policy_dir import save_untrained
+
+    root = tmp_path_factory.mktemp("bundle")
+    policy = save_untrained(root / "policy", timing="v6")
+    return export_bundle(policy, root / "bundle"), policy
+
+
+def _standing_packet(roll: float = 0.0, chest: bool = False) -> bytes:
+    packet = np.zeros(PACKET_SIZE)
+    packet[:25] = HOME
+    packet[25 + 5] = -9.81  # accelerometer z, LoLA sign
+    packet[25 + 6] = roll
+    packet[25 + 8:] = 1.3  # FSR [kg]
+    return pack_sensors(packet, np.ones(25), chest_button=chest)
+
+
+def _command(raw: bytes) -> tuple[np.ndarray, np.ndarray]:
+    out = msgpack.unpackb(raw)
+    return np.array(out["Position"]), np.array(out["Stiffness"])
+
+
+def test_the_runtime_imports_no_simulator_nor_training_stack():
+    code = ("import sys; import nao_kick.deploy.runtime; "
+            "bad = [m for m in ('torch', 'mujoco', 'gymnasium', 'cv2', 'stable_baselines3') if m in sys.modules]; "
+            "print(bad); sys.exit(1 if bad else 0)")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_over_the_lola_socket_the_kick_is_the_in_process_kick(bundle, tmp_path):
+    """``nao-kick lola-sim`` in its own process, the runtime here: the episodes equal the in-process evaluation
+    of the same policy on the same seeds (lock-step: the same numbers)."""
+    from nao_kick.env.kick_env import NaoKickEnv
+    from nao_kick.eval.entries import entry_factory, policy_entry
+    from nao_kick.eval.runner import play
+
+    bundle_dir, policy = bundle
+    sock, rows_path = str(tmp_path / "lola.sock"), tmp_path / "rows.json"
+    server = subprocess.Popen([sys.executable, "-m", "nao_kick.cli", "lola-sim", "--episodes", "2", "--seed", "1000",
+                               "--timing", "v6", "--noise", "none", "--ball-obs", "oracle", "--no-randomize",
+                               "--socket", sock, "--json", str(rows_path)], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
+    try:
+        stats = serve(KickRuntime(bundle_dir, ramp_s=0.0), sock, connect_timeout_s=60.0)
+        _, err = server.communicate(timeout=120)
+    finally:
+        server.kill()
+    assert server.returncode == 0, err[-2000:]
+    over_socket = json.loads(rows_path.read_text())["episodes"]
+    env = NaoKickEnv(**CONDITIONS)
+    in_process = [play(env, entry_factory(policy_entry(policy))(env.robot_spec), seed) for seed in (1000, 1001)]
+    for a, b in zip(over_socket, in_process, strict=True):
+        assert a["steps"] == b["steps"] and a["ball_contacts"] == b["ball_contacts"] >= 1
+        assert a["rest_distance_to_target_m"] == pytest.approx(b["rest_distance_to_target_m"], abs=1e-4)
+    assert stats.malformed == 0 and stats.rate_clamped == 0 and stats.cycles == sum(r["steps"] for r in over_socket)
+
+
+def test_ramp_fall_chest_button_and_a_malformed_packet(bundle):
+    runtime = KickRuntime(bundle[0], ramp_s=0.12)  # 10 cycles at 12 ms
+    stiffness = [_command(runtime.cycle(_standing_packet()))[1][0] for _ in range(5)]
+    assert np.allclose(np.diff(stiffness), runtime.dt / 0.12) and runtime.mode == "RAMP"
+    held, s = _command(runtime.cycle(b"\xc1 not msgpack"))  # malformed: the measured posture, the same stiffness
+    assert runtime.stats.malformed == 1 and np.allclose(held, HOME, atol=1e-6) and s[0] == pytest.approx(stiffness[-1])
+    for _ in range(10):
+        runtime.cycle(_standing_packet())
+    assert runtime.mode == "KICK"
+    q, s = _command(runtime.cycle(_standing_packet(roll=FALL_ANGLE + 0.1)))
+    assert runtime.mode == "FALLEN" and np.allclose(s, PROTECTIVE_STIFFNESS)
+    toward = np.abs(q - runtime.protective) < np.abs(HOME - runtime.protective) - 1e-9  # within the rate clamp
+    assert toward[np.abs(HOME - runtime.protective) > 1e-3].all()
+    _, s_before = _command(runtime.cycle(_standing_packet(chest=True)))
+    assert runtime.mode == "STOP"
+    later = [_command(runtime.cycle(_standing_packet(chest=True)))[1][0] for _ in range(12)]
+    assert later[0] < s_before[0] and later[-1] == 0.0  # down to off over the ramp
+
+
+def test_a_bundle_for_another_robot_model_is_refused(bundle, tmp_path):
+    copy = shutil.copytree(bundle[0], tmp_path / "other")
+    contract = json.loads((copy / "contract.json").read_text())
+    contract["robot_spec"]["model_sha256"] = "0" * 64
+    (copy / "contract.json").write_text(json.dumps(contract))
+    with pytest.raises(ValueError, match="robot model"):
+        KickRuntime(copy)
+
+
+_numbers = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=32), st.integers(-10**6, 10**6),
+                     st.booleans(), st.text(max_size=3), st.none())
+_arrays = st.lists(_numbers, min_size=0, max_size=30)
+_keys = st.sampled_from([k for k, _ in SENSOR_KEYS] + ["Touch", "Ball", "KickCommand", "Episode", "Battery", "x"])
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.one_of(st.dictionaries(_keys, st.one_of(_arrays, _numbers), max_size=10), st.binary(max_size=64),
+                 _arrays, _numbers))
+def test_fuzzed_packets_never_crash_the_runtime_nor_leave_the_limits(bundle, data):
+    runtime = _FUZZ_RUNTIME.setdefault("r", KickRuntime(bundle[0], ramp_s=0.0))
+    for raw in (_standing_packet(), data, _safe_pack(data)):  # a good packet, the object as decoded, its bytes
+        q, s = _command(runtime.cycle(raw))
+        assert np.isfinite(q).all() and np.all((q >= LOWER - 1e-6) & (q <= UPPER + 1e-6))
+        assert np.all((s >= 0.0) & (s <= 1.0))
+
+
+_FUZZ_RUNTIME: dict = {}
+
+
+def _safe_pack(data) -> bytes:
+    try:
+        return msgpack.packb(data, use_single_float=True)
+    except (TypeError, ValueError, OverflowError):
+        return b"\x00"
