@@ -1,12 +1,14 @@
 """Build of the optional compiled WBOSC core (nao_kick/controllers/wbosc_core.cpp); the rest is in pyproject.toml.
 
 The core compiles against the Pinocchio headers of the ``pin`` wheel (its cmeel prefix), the Eigen headers
-of ``cmeel-eigen`` and pybind11, with AVX2 + FMA where the building CPU has them (build it where it runs). It is
+of ``cmeel-eigen`` and pybind11, with AVX2 + FMA where the building CPU has them (build it where it runs), or
+for the CPU ``NAO_KICK_TARGET_CPU`` names (``silvermont``: the NAO V6). It is
 optional: where it does not build, the install goes on and the controllers run the Python
 implementation (``WboscConfig.backend``).
 """
 
 import importlib.util
+import os
 import sysconfig
 from pathlib import Path
 
@@ -22,10 +24,17 @@ def cmeel_prefix() -> Path:
     return Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix"
 
 
+TARGET_CPU_ENV = "NAO_KICK_TARGET_CPU"  # "silvermont": build for the NAO V6's Atom E3845 (SSE4.2, no AVX)
+
+
 def vector_flags() -> list[str]:
-    """AVX2 + FMA where this x86 CPU has them. Not ``-march=native``: on AVX-512 CPUs Eigen's 8-wide packets make
+    """``-march=$NAO_KICK_TARGET_CPU`` when set (``silvermont`` for the robot: the build runs on any newer x86 too);
+    else AVX2 + FMA where this x86 CPU has them. Not ``-march=native``: on AVX-512 CPUs Eigen's 8-wide packets make
     the WBOSC's 25 × 25 products and factorizations slower (on this machine, warm: the solve 41 → 38 µs and the
     dynamics update 25 → 23 µs with AVX2)."""
+    target = os.environ.get(TARGET_CPU_ENV)
+    if target:
+        return [f"-march={target}", f"-mtune={target}"]
     try:
         flags = next(line for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("flags"))
     except (OSError, StopIteration):

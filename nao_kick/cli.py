@@ -187,6 +187,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                   f"{row['wbosc_step_us_p99']:6.0f} µs  (update + solve {row['solve_us_median']:4.0f} µs, warm "
                   f"{row['solve_us_warm'] or float('nan'):4.0f} µs)  "
                   f"env {row['env_steps_per_s_with_wbosc']:5.0f} steps/s")
+    elif args.name == "runtime":
+        from nao_kick.bench.runtime import run
+
+        out = run(bundle=args.bundle)
+        for key in ("cycle", "cycle_without_plan_search", "cycle_with_plan_search"):
+            row = out[key]
+            print(f"{key:27s} n {row['n']:5d}" + (f"  median {row['median_ms']:.3f} ms  p99 {row['p99_ms']:.3f} ms  "
+                                                   f"max {row['max_ms']:.2f} ms" if row["n"] else ""))
+        for backend, row in out["residual_network"].items():
+            print(f"residual network ({backend:5s})  median {row['median_ms']:.3f} ms  p99 {row['p99_ms']:.3f} ms")
+        print(f"period {out['period_ms']:.1f} ms, budget {out['budget_ms']:.1f} ms, overruns {out['overruns']}")
     elif args.name == "push":
         from nao_kick.bench.push import run
 
@@ -377,7 +388,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(func=_cmd_report)
 
     be = sub.add_parser("bench", help="run a benchmark (prints figures, optional JSON)")
-    be.add_argument("name", choices=("env", "timestep", "vision", "wbosc", "interfaces", "push"))
+    be.add_argument("name", choices=("env", "timestep", "vision", "wbosc", "interfaces", "push", "runtime"))
+    be.add_argument("--bundle", type=Path, default=None, help="runtime: a bundle (default: an untrained v6 one)")
     be.add_argument("--trials", type=int, default=10, help="push: trials per speed and controller")
     be.add_argument("--balance", default="cmm", help="push: balance controller, cmm | cp")
     be.add_argument("--steps", type=int, default=250, help="env: control steps per round")

@@ -283,3 +283,49 @@ def test_compiled_cycle_replay_repeats_the_last_solve_at_its_state():
     for got, want in zip(ctrl.core.task_torques, torques, strict=True):
         np.testing.assert_array_equal(got, want)
     env.close()
+
+
+@pytest.mark.slow
+@needs_core
+def test_the_robot_build_for_silvermont_commands_what_the_default_build_commands(tmp_path):
+    """``NAO_KICK_TARGET_CPU=silvermont`` (the NAO V6's Atom: SSE4.2, no AVX) builds a core that, fed the same
+    observations of a whole v6 kick, commands what this machine's build commands (to floating-point rounding:
+    without FMA the products round differently)."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from nao_kick.controllers import make_controller
+    from nao_kick.env.kick_env import NaoKickEnv
+
+    root = Path(__file__).resolve().parents[1]
+    build = subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--build-lib", str(tmp_path / "lib"),
+                            "--build-temp", str(tmp_path / "tmp")], cwd=root, capture_output=True, text=True,
+                           env={**os.environ, "NAO_KICK_TARGET_CPU": "silvermont"}, timeout=1800)
+    assert build.returncode == 0, build.stderr[-3000:]
+    (core,) = (tmp_path / "lib").rglob("_wbosc_core*.so")
+    if shutil.which("objdump"):  # no AVX in it: no instruction touches a 256-bit ymm register
+        disassembly = subprocess.run(["objdump", "-d", str(core)], capture_output=True, text=True, timeout=600).stdout
+        assert "%ymm" not in disassembly
+
+    env = NaoKickEnv(timing="v6", noise="none", ball_obs="oracle", randomize=False)
+    controller = make_controller("wbosc-cmm", env.robot_spec)
+    obs, _ = env.reset(seed=1000)
+    controller.reset(obs)
+    observations = [obs]
+    while True:
+        obs, _, terminated, truncated, _ = env.step(controller.act(obs))
+        observations.append(obs)
+        if terminated or truncated:
+            break
+    np.save(tmp_path / "obs.npy", np.array(observations))
+    helper = str(Path(__file__).with_name("core_variant_actions.py"))
+    for name, extra in (("default", []), ("silvermont", [str(core)])):
+        run = subprocess.run([sys.executable, helper, str(tmp_path / "obs.npy"), str(tmp_path / f"{name}.npy"), *extra],
+                             capture_output=True, text=True, timeout=600)
+        assert run.returncode == 0, run.stderr[-3000:]
+    default, silvermont = np.load(tmp_path / "default.npy"), np.load(tmp_path / "silvermont.npy")
+    assert default.shape == silvermont.shape and len(default) > 100
+    assert np.abs(default - silvermont).max() < 1e-5  # normalized action units (≈ 1e-5 rad)
