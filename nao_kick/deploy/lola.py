@@ -49,10 +49,14 @@ class SensorFrame:
 def _floats(value: object, length: int, key: str) -> np.ndarray:
     if not isinstance(value, list | tuple) or len(value) != length:
         raise MalformedPacketError(f"{key}: expected {length} numbers, got {type(value).__name__} "
-                              f"of length {len(value) if isinstance(value, list | tuple) else '-'}")
-    if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+                                   f"of length {len(value) if isinstance(value, list | tuple) else '-'}")
+    try:
+        array = np.asarray(value)
+    except (ValueError, TypeError, OverflowError) as error:
+        raise MalformedPacketError(f"{key}: not numbers ({error})") from error
+    if array.dtype.kind not in "iuf":  # bools, strings, None and nested lists are not numbers
         raise MalformedPacketError(f"{key}: not all numbers")
-    array = np.array(value, dtype=np.float64)
+    array = array.astype(np.float64)
     if not np.isfinite(array).all():
         raise MalformedPacketError(f"{key}: NaN or infinite values")
     return array

@@ -168,14 +168,17 @@ class KickRuntime:
 
     def _safe(self, target: np.ndarray, stiffness: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Targets within the joint limits and the rate limit, stiffness within [0, 1]."""
-        q = np.clip(np.nan_to_num(target, nan=0.0), LOWER, UPPER)
+        if not np.isfinite(target).all():  # a broken command: hold the last one (or home)
+            target = np.where(np.isfinite(target), target, self._last_target if self._last_target is not None
+                              else np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS]))
+        q = np.clip(target, LOWER, UPPER)
         if self._last_target is not None:
             step = MAX_TARGET_RATE * self.dt
             limited = np.clip(q, self._last_target - step, self._last_target + step)
             self.stats.rate_clamped += not np.array_equal(limited, q)
             q = limited
         self._last_target = q
-        self._stiffness = np.clip(np.nan_to_num(stiffness, nan=0.0), 0.0, 1.0)
+        self._stiffness = np.clip(np.where(np.isfinite(stiffness), stiffness, 0.0), 0.0, 1.0)
         return q, self._stiffness
 
 
