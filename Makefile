@@ -65,6 +65,7 @@ bench: $(STAMP)
 	$(VENV)/bin/nao-kick bench vision --json out/bench_vision.json
 	$(VENV)/bin/nao-kick bench interfaces --json out/bench_interfaces.json
 	$(VENV)/bin/nao-kick bench wbosc --json out/bench_wbosc.json
+	$(VENV)/bin/nao-kick bench runtime --json out/bench_runtime.json
 
 model: $(STAMP)
 	$(VENV)/bin/nao-kick model
