@@ -120,7 +120,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
     if args.untrained:
         from nao_kick.training.policy_dir import save_untrained
 
-        policy = save_untrained(args.out / "untrained-policy", timing=args.timing)
+        policy = save_untrained(args.out.with_name(args.out.name + "-policy"), timing=args.timing)
     out = export_bundle(policy, args.out)
     contract = json.loads((out / "contract.json").read_text())
     for name, digest in contract["files"].items():
@@ -135,12 +135,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from nao_kick.deploy.runtime import KickRuntime, serve
 
     runtime = KickRuntime(args.bundle, backend=args.backend, ramp_s=args.ramp_s,
-                          command=(args.direction_deg, args.distance))
+                          command=(args.direction_deg, args.distance), timing=args.timing)
     stats = serve(runtime, args.socket)
     times = np.array(stats.cycle_s) * 1e3
-    print(f"{stats.cycles} cycles, {stats.malformed} malformed packets, {stats.overruns} over budget, "
-          f"{stats.rate_clamped} rate-clamped; cycle median {np.median(times):.2f} ms, p99 "
-          f"{np.percentile(times, 99):.2f} ms, max {times.max():.2f} ms")
+    print(f"{stats.cycles} cycles, {stats.malformed} malformed packets, {stats.errors} errors, {stats.overruns} "
+          f"over budget, {stats.rate_clamped} rate-clamped" + (
+              f"; cycle median {np.median(times):.2f} ms, p99 {np.percentile(times, 99):.2f} ms, max "
+              f"{times.max():.2f} ms" if times.size else ""))
     return 0
 
 
@@ -367,6 +368,7 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--socket", default="/tmp/robocup", help="LoLA's socket (or nao-kick lola-sim's)")
     ru.add_argument("--backend", default="onnx", help="onnx (ONNX Runtime) | numpy")
     ru.add_argument("--ramp-s", type=float, default=1.0, help="stiffness ramp at start and stop [s]")
+    ru.add_argument("--timing", default="v6", help="the robot's timing (LoLA: v6); a bundle of another is refused")
     ru.add_argument("--direction-deg", type=float, default=0.0, help="the kick command without KickCommand packets")
     ru.add_argument("--distance", type=float, default=2.0, help="[m] the kick command without KickCommand packets")
     ru.set_defaults(func=_cmd_run)

@@ -56,12 +56,13 @@ def exported(request, recorded, tmp_path_factory):
         layer.weight.mul_(gain)
     root = tmp_path_factory.mktemp(request.param)
     save_policy(root / "policy", model, f"random-{request.param}", RESIDUAL, "v5", venv)
-    return root / "policy", export_bundle(root / "policy", root / "bundle"), observations
+    sb3_actions = model.predict(venv.normalize_obs(observations), deterministic=True)[0]  # SB3 itself
+    return root / "policy", export_bundle(root / "policy", root / "bundle"), observations, sb3_actions
 
 
 def test_onnx_and_numpy_equal_the_sb3_policy_on_recorded_observations(exported):
-    policy_dir, bundle_dir, observations = exported
-    reference = LoadedPolicy(policy_dir)(observations)  # SB3's predict on the batch
+    policy_dir, bundle_dir, observations, reference = exported
+    assert np.abs(LoadedPolicy(policy_dir)(observations) - reference).max() <= 1e-6  # the policy folder
     assert np.abs(reference).max() > 0.9 and np.mean(np.abs(reference) > 0.99) > 0.001  # the clip is exercised
     bundle = load_bundle(bundle_dir)
     onnx_out = bundle.residual("onnx")(observations)
@@ -75,7 +76,7 @@ def test_onnx_and_numpy_equal_the_sb3_policy_on_recorded_observations(exported):
 def test_the_bundle_is_float32_opset_17_and_its_contract_says_what_to_feed(exported):
     import onnx
 
-    _, bundle_dir, observations = exported
+    _, bundle_dir, observations, _ = exported
     graph = onnx.load(str(bundle_dir / ONNX_FILE))
     assert max(o.version for o in graph.opset_import if o.domain in ("", "ai.onnx")) <= OPSET
     assert graph.graph.input[0].type.tensor_type.elem_type == onnx.TensorProto.FLOAT
@@ -89,7 +90,7 @@ def test_the_bundle_is_float32_opset_17_and_its_contract_says_what_to_feed(expor
 def test_a_bundle_with_a_missing_or_changed_file_is_refused(exported, tmp_path):
     import shutil
 
-    _, bundle_dir, _ = exported
+    _, bundle_dir, _, _ = exported
     copy = shutil.copytree(bundle_dir, tmp_path / "copy")
     (copy / NUMPY_FILE).unlink()
     with pytest.raises(ValueError, match=f"{NUMPY_FILE} is missing"):

@@ -138,3 +138,35 @@ def _safe_pack(data) -> bytes:
         return msgpack.packb(data, use_single_float=True)
     except (TypeError, ValueError, OverflowError):
         return b"\x00"
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.sampled_from([k for k, _ in SENSOR_KEYS]), st.integers(0, 24),
+       st.floats(allow_nan=True, allow_infinity=True, width=32))
+def test_a_valid_packet_with_one_wild_value_while_kicking(bundle, key, index, value):
+    """A packet of the right shape with one value anywhere (NaN, ±inf, huge) in the middle of a kick."""
+    runtime = _FUZZ_RUNTIME.setdefault("kick", KickRuntime(bundle[0], ramp_s=0.0))
+    runtime.cycle(_standing_packet())
+    good = msgpack.unpackb(_standing_packet())
+    good[key][index % len(good[key])] = value
+    q, s = _command(runtime.cycle(msgpack.packb(good)))
+    assert runtime.mode in ("KICK", "FALLEN")
+    assert np.isfinite(q).all() and np.all((q >= LOWER - 1e-6) & (q <= UPPER + 1e-6)) and np.all((s >= 0) & (s <= 1))
+
+
+def test_while_kicking_a_malformed_packet_holds_the_last_command(bundle):
+    runtime = KickRuntime(bundle[0], ramp_s=0.0)
+    for _ in range(3):
+        last, _ = _command(runtime.cycle(_standing_packet()))
+    held, s = _command(runtime.cycle(b"\x93 broken"))
+    assert runtime.mode == "KICK" and np.allclose(held, last, atol=1e-6) and np.allclose(s, 1.0)
+
+
+def test_a_bundle_of_another_timing_or_a_network_of_another_shape_is_refused(bundle, monkeypatch):
+    with pytest.raises(ValueError, match="'v6' timing, the robot runs 'v5'"):
+        KickRuntime(bundle[0], timing="v5")
+    from nao_kick.deploy.bundle import Bundle
+
+    monkeypatch.setattr(Bundle, "residual", lambda self, backend="onnx": (lambda z: np.zeros(24, np.float32)))
+    with pytest.raises(ValueError, match="answers shape"):
+        KickRuntime(bundle[0])

@@ -73,3 +73,19 @@ def test_the_zoo_trains_the_same_config_unchanged(tmp_path):
          str(tmp_path)], capture_output=True, text=True, timeout=600, env={**os.environ, "MUJOCO_GL": "egl"})
     assert out.returncode == 0, out.stderr[-2000:]
     assert "actor_frozen" in out.stdout and any(tmp_path.rglob("NaoKickResidual-v1.zip"))
+
+
+def test_the_actor_is_frozen_during_the_warm_up_and_learns_after_it():
+    """``ResidualStart(warmup_rollouts=1)`` on a small PPO (Pendulum): zero after the first update, moved after the
+    second."""
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    from nao_kick.training.callbacks import ResidualStart
+
+    model = PPO("MlpPolicy", gym.make("Pendulum-v1"), n_steps=64, batch_size=32, n_epochs=2, seed=0, device="cpu")
+    model.learn(64, callback=ResidualStart(warmup_rollouts=1))
+    net = model.policy.action_net
+    assert not net.weight.abs().max().item() and model.policy.log_std.detach().max().item() == -2.0
+    model.learn(64, callback=ResidualStart(warmup_rollouts=1), reset_num_timesteps=False)
+    assert net.weight.abs().max().item() > 0  # the second update trained the actor

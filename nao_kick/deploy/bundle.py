@@ -93,7 +93,11 @@ def load_bundle(path: Path | str) -> Bundle:
         raise ValueError(f"{contract_path}: format {contract.get('format')!r} version "
                          f"{contract.get('format_version')!r}; this runtime reads {CONTRACT_FORMAT!r} version "
                          f"{CONTRACT_VERSION}")
-    for name, digest in contract.get("files", {}).items():
+    files = contract.get("files", {})
+    unlisted = [name for name in (ONNX_FILE, NUMPY_FILE) if name not in files]
+    if unlisted:
+        raise ValueError(f"{contract_path}: the contract lists no hash for {unlisted}")
+    for name, digest in files.items():
         file = path / name
         if not file.is_file():
             raise ValueError(f"bundle {path}: {name} is missing")

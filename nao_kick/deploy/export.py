@@ -125,7 +125,8 @@ def export_bundle(policy_dir: Path | str, out_dir: Path | str) -> Path:
                         "env_layout": {k: list(v) for k, v in spec.observation_layout.items()},
                         "plan_features": list(PLAN_FEATURES),
                         "units": "joint positions [rad], velocities [rad/s] (encoder difference over one cycle), "
-                                 "gyroscope [rad/s], accelerometer [m/s², +g upright], torso angles [rad], FSR [kg], "
+                                 "gyroscope [rad/s], accelerometer [m/s², LoLA's sign: −g on z upright], "
+                                 "torso angles [rad], FSR [kg], "
                                  "previous action (normalized), ball position [m] and velocity [m/s] (robot frame), "
                                  "ball visible (0/1), command (cos, sin, distance [m]), time since the command [s]"},
         "action": {"size": len(LOLA_JOINTS), "residual_scale_rad": residual.scale_rad,

@@ -5,7 +5,8 @@ A Unix stream socket (``/tmp/robocup`` by default) serves one client. Each contr
 NaoKick-v1's sensor model (noise, delays), plus the extension keys ``Ball`` (the env's ball estimate: the robot's
 own cameras), ``KickCommand`` and ``Episode`` — and applies the client's command (Position, Stiffness) to the
 servos with the timing's delays. Lock-step by default (the simulation waits for each command: deterministic);
-``realtime`` paces the cycles at the control rate and, like LoLA, keeps the last command when one is late.
+``realtime`` paces the cycles at the control rate and applies the newest command that arrived within the cycle,
+or, like LoLA, keeps the last one when none did.
 Episodes run seed after seed; their rows (``nao_kick.eval.runner.EPISODE_KEYS``) are returned and written as JSON.
 """
 
@@ -64,7 +65,6 @@ def serve(episodes: int, seed: int = 0, timing: str = "v6", noise: str = "nomina
     rows = []
     try:
         client, _ = server.accept()
-        client.settimeout(None if not realtime else env.dt)
         unpacker = msgpack.Unpacker(raw=False, strict_map_key=False)
         with client:
             for i in range(episodes):
@@ -87,15 +87,13 @@ def _episode(env: NaoKickEnv, client: socket.socket, unpacker, seed: int, episod
     steps, total, tick = 0, 0.0, time.monotonic()
     while True:
         client.sendall(sensor_packet(env, obs, episode))
-        message = _receive(client, unpacker, realtime)
+        tick += env.dt
+        message = _receive(client, unpacker, tick if realtime else None)  # realtime: the cycle's rest
         last = _command(message, last) if message is not None else last
         env.set_stiffness(last[1])
         obs, reward, terminated, truncated, info = env.step(targets_to_action(last[0]))
         total += reward
         steps += 1
-        if realtime:
-            tick += env.dt
-            time.sleep(max(0.0, tick - time.monotonic()))
         if terminated or truncated:
             break
     row = {"seed": seed, "foot": task.foot, "ball_x_m": float(task.ball_xy[0]), "ball_y_m": float(task.ball_xy[1]),
@@ -105,17 +103,23 @@ def _episode(env: NaoKickEnv, client: socket.socket, unpacker, seed: int, episod
     return row
 
 
-def _receive(client: socket.socket, unpacker, realtime: bool) -> object | None:
-    """The next command (lock-step: wait for it; realtime: None when it is late)."""
+def _receive(client: socket.socket, unpacker, deadline: float | None) -> object | None:
+    """The next command. Lock-step (``deadline`` None): wait for it. Realtime: the newest command that arrives
+    before ``deadline`` (``time.monotonic``; older ones are dropped, as LoLA applies the latest), None if none."""
+    newest = None
     while True:
-        try:
-            return next(unpacker)
-        except StopIteration:
-            pass
+        for message in unpacker:
+            if deadline is None:
+                return message
+            newest = message
+        remaining = None if deadline is None else deadline - time.monotonic()
+        if remaining is not None and remaining <= 0:
+            return newest
+        client.settimeout(remaining)
         try:
             data = client.recv(RECEIVE_BYTES)
         except TimeoutError:
-            return None
+            return newest
         if not data:
             raise ConnectionError("the client closed the connection")
         unpacker.feed(data)

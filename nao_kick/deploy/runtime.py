@@ -29,6 +29,7 @@ import msgpack
 import numpy as np
 
 from nao_kick.controllers.residual import ResidualConfig, ResidualKick
+from nao_kick.controllers.wbosc_kick import PLAN_FEATURES
 from nao_kick.deploy.bundle import Bundle, load_bundle
 from nao_kick.deploy.lola import RECEIVE_BYTES, SOCKET_PATH, MalformedPacketError, decode, pack_command, parse_sensors
 from nao_kick.robot import nao_v5 as nao
@@ -53,6 +54,7 @@ LED = {"RAMP": (0.0, 0.0, 1.0), "KICK": (0.0, 1.0, 0.0), "FALLEN": (1.0, 0.0, 0.
 class RuntimeStats:
     cycles: int = 0
     malformed: int = 0
+    errors: int = 0  # cycles whose computation raised (the last command was held)
     overruns: int = 0
     rate_clamped: int = 0  # commands changed by the target-rate clamp
     cycle_s: deque = field(default_factory=lambda: deque(maxlen=100_000))  # the latest cycles' times [s]
@@ -62,9 +64,16 @@ class KickRuntime:
     """The per-cycle logic, without I/O (``serve`` adds the socket)."""
 
     def __init__(self, bundle: Bundle | Path | str, backend: str = "onnx", ramp_s: float = 1.0,
-                 command: tuple[float, float] = (0.0, 2.0), budget_s: float | None = None) -> None:
+                 command: tuple[float, float] = (0.0, 2.0), budget_s: float | None = None,
+                 timing: str | None = None) -> None:
         self.bundle = bundle if isinstance(bundle, Bundle) else load_bundle(bundle)
         contract = self.bundle.contract
+        if timing is not None and contract["timing"]["name"] != timing:
+            raise ValueError(f"bundle {self.bundle.path} was made for the {contract['timing']['name']!r} timing, the "
+                             f"robot runs {timing!r} (LoLA is v6: export a policy trained at v6)")
+        if contract["observation"]["plan_features"] != list(PLAN_FEATURES) or contract["observation"][
+                "env_layout"] != {k: list(v) for k, v in contract["robot_spec"]["observation_layout"].items()}:
+            raise ValueError(f"bundle {self.bundle.path}: its observation (plan features, layout) is not this code's")
         spec_fields = dict(contract["robot_spec"])
         spec_fields["observation_layout"] = {k: tuple(v) for k, v in spec_fields["observation_layout"].items()}
         spec_fields["joints"] = tuple(spec_fields["joints"])
@@ -78,6 +87,10 @@ class KickRuntime:
         if self.kick.observation_size != contract["observation"]["size"]:
             raise ValueError(f"bundle {self.bundle.path}: the policy takes {contract['observation']['size']} "
                              f"observations, this code builds {self.kick.observation_size}")
+        probe = np.asarray(self.kick.policy(np.zeros(self.kick.observation_size, np.float32)))
+        if probe.shape != (NUM_LOLA_JOINTS,):
+            raise ValueError(f"bundle {self.bundle.path}: the network answers shape {probe.shape}, not "
+                             f"({NUM_LOLA_JOINTS},)")
         self.dt = self.spec.control_dt
         self.ramp_s = float(ramp_s)
         self.budget_s = budget_s if budget_s is not None else 0.5 * self.dt
@@ -105,7 +118,12 @@ class KickRuntime:
         except MalformedPacketError:
             frame = None
             self.stats.malformed += 1
-        target, stiffness = self._decide(frame)
+        try:
+            target, stiffness = self._decide(frame)
+        except Exception:  # never let a cycle die: hold the last command
+            self.stats.errors += 1
+            target = self._last_target if self._last_target is not None else self._measured_or_home()
+            stiffness = self._stiffness
         out = pack_command(*self._safe(target, stiffness), LED[self.mode])
         elapsed = time.perf_counter() - start
         self.stats.cycles += 1
@@ -113,9 +131,14 @@ class KickRuntime:
         self.stats.overruns += elapsed > self.budget_s
         return out
 
+    def _measured_or_home(self) -> np.ndarray:
+        return self._measured if self._measured is not None else np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS])
+
     def _decide(self, frame) -> tuple[np.ndarray, np.ndarray]:
-        if frame is None:  # hold what was last measured (nothing measured yet: limp)
-            hold = self._measured if self._measured is not None else np.zeros(NUM_LOLA_JOINTS)
+        if frame is None:  # kicking: hold the last command (the measured posture lags it); else the measured one
+            if self.mode == "KICK" and self._last_target is not None:
+                return self._last_target, self._stiffness
+            hold = self._measured_or_home()
             return hold, self._stiffness if self._measured is not None else np.zeros(NUM_LOLA_JOINTS)
         packet = frame.packet
         self._measured = packet[:NUM_LOLA_JOINTS].copy()
@@ -124,8 +147,14 @@ class KickRuntime:
             self._enter("STOP")
         elif self.mode in ("RAMP", "KICK") and max(abs(roll), abs(pitch)) > FALL_ANGLE:
             self._enter("FALLEN")
-        if frame.episode is not None and frame.episode != self._episode and self.mode in ("KICK", "FALLEN"):
-            self._enter("KICK")  # a new kick (the simulator's next episode): the robot stands again
+        if frame.episode is not None and frame.episode != self._episode and self._episode is not None:
+            # a new kick (the simulator's next episode: the robot stands again); after a fall through the ramp
+            self._last_target = None  # the rate guard starts afresh
+            if self.mode == "KICK":
+                self._enter("KICK")
+            elif self.mode == "FALLEN":
+                self._hold = None
+                self._enter("RAMP")
         self._episode = frame.episode if frame.episode is not None else self._episode
         self._mode_since += 1
         if self.mode == "RAMP":
@@ -155,6 +184,8 @@ class KickRuntime:
         if self._kick_cycles == 0:
             self.kick.reset(obs)
         action = self.kick.act(obs)
+        if not np.isfinite(action).all():  # a broken residual: the observation keeps the WBOSC's command
+            action = self.kick.command(np.zeros(NUM_LOLA_JOINTS))
         self._prev_action = action
         self._kick_cycles += 1
         return action_to_targets(action.astype(np.float64))
@@ -192,6 +223,7 @@ def serve(runtime: KickRuntime, socket_path: str = SOCKET_PATH, connect_timeout_
             break
         except (FileNotFoundError, ConnectionRefusedError):
             if time.monotonic() > deadline:
+                sock.close()
                 raise
             time.sleep(0.05)
     unpacker = msgpack.Unpacker(raw=False, strict_map_key=False)

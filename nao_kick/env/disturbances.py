@@ -52,9 +52,9 @@ class MovingBall:
 @dataclass(frozen=True)
 class Push:
     """A ball (the SPL ball's size and mass, blue) is thrown at the torso during the first single support:
-    ``delay_s`` after a foot first leaves the ground, horizontally from the robot's left or right (``sides``,
-    drawn 50/50) at chest height, at a speed drawn from ``speed_mps``. A robot that never lifts a foot is never
-    pushed."""
+    ``delay_s`` after a foot first leaves the ground, from the robot's left or right (``sides``, drawn 50/50; the
+    robot frame of the episode's start) at chest height in a flat arc, at a speed drawn from ``speed_mps``. A robot
+    that never lifts a foot is never pushed."""
 
     speed_mps: tuple[float, float] = (4.0, 10.0)  # [m/s]
     delay_s: tuple[float, float] = (0.05, 0.4)  # [s] after the first foot leaves the ground

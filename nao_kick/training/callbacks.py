@@ -4,8 +4,9 @@
 ``ResidualStart``: at the start of training it zeroes the policy's output layer and sets a small log std
 (``residual_init.zero_residual``: the untrained policy commands the WBOSC exactly), and — PPO — freezes the actor
 for the first ``warmup_rollouts`` rollouts, so the critic learns the base's values before the actor's first
-update (a critic that starts at random would push the actor anywhere). SAC needs no freeze: its
-``learning_starts`` collects with the zero residual before any update.
+update (a critic that starts at random would push the actor anywhere). SAC is not frozen: during its
+``learning_starts`` SB3 explores with uniformly random actions (residuals of ±``scale_rad``), not the zero
+residual; its actor starts at zero from the first update.
 """
 
 from __future__ import annotations

@@ -9,8 +9,9 @@ holds:
 - ``run.json``: algorithm, env, seed, the provenance (commit, versions, model and calibration hashes), the machine
   and its cores, the command; at the end the wall time and the env steps/s including updates;
 - ``tb/`` (TensorBoard), ``eval/evaluations.npz`` (``EvalCallback``: mean return and success rate on a separate
-  env, seeds ``EVAL_SEED + seed``), ``checkpoints/`` (model and VecNormalize statistics every
-  ``checkpoint_freq`` steps: ``--resume RUN`` continues from the newest);
+  env, seeds ``EVAL_SEED + seed``; a resumed segment's in ``eval/from-<steps>/``), ``checkpoints/`` (model and
+  VecNormalize statistics every ``checkpoint_freq`` steps: ``--resume RUN [--timesteps N]`` continues from the
+  newest, its envs seeded ``seed + steps done``);
 - ``policy/``: the final policy folder (``policy_dir``), which ``nao-kick eval --policy`` runs.
 
 Training episodes are not drawn from the evaluation seeds: each training env is seeded once with ``seed + i``
@@ -143,6 +144,9 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
         algo, env_id = record["algo"], record["env_id"]
         hyper = yaml.safe_load((run_dir / "config.yml").read_text())[env_id]
         seed = record["seed"]
+        if timesteps is not None:  # a longer (or shorter) run than configured
+            hyper["n_timesteps"] = int(timesteps)
+            (run_dir / "config.yml").write_text(yaml.safe_dump({env_id: hyper}, sort_keys=False))
     else:
         algo, env_id, hyper = load_config(config, env_id)
         if timesteps is not None:
@@ -166,15 +170,18 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
     normalize = _normalize_kwargs(hyper.get("normalize"))
     vec_cls, vec_kwargs = (SubprocVecEnv, {"start_method": "spawn"}) if n > 1 else (DummyVecEnv, None)
     make = functools.partial(make_registered, env_id)
-    venv = make_vec_env(make, n_envs=n, seed=seed, env_kwargs=env_kwargs, vec_env_cls=vec_cls,
+    done_before = _latest_checkpoint(run_dir)[2] if resume is not None else 0
+    # a resumed segment's envs start from other seeds (seed + steps done): it does not replay the first episodes
+    venv = make_vec_env(make, n_envs=n, seed=seed + done_before, env_kwargs=env_kwargs, vec_env_cls=vec_cls,
                         vec_env_kwargs=vec_kwargs)
     eval_env = make_vec_env(make, n_envs=1, seed=EVAL_SEED + seed, env_kwargs=env_kwargs)
     cls = getattr(stable_baselines3, algo.upper())
-    done_before = 0
     if resume is not None:
-        model_path, stats, done_before = _latest_checkpoint(run_dir)
+        model_path, stats, _ = _latest_checkpoint(run_dir)
         if normalize is not None:
-            venv = VecNormalize.load(str(stats), venv) if stats else VecNormalize(venv, **normalize)
+            if stats is None:
+                raise ValueError(f"{run_dir}: the checkpoint at {done_before} steps has no VecNormalize statistics")
+            venv = VecNormalize.load(str(stats), venv)
         model = cls.load(model_path, env=venv, device="cpu")
     else:
         if normalize is not None:
@@ -187,8 +194,8 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
                  CheckpointCallback(max(checkpoint_freq // n, 1), str(run_dir / "checkpoints"), name_prefix="model",
                                     save_vecnormalize=normalize is not None),
                  EvalCallback(eval_env, n_eval_episodes=eval_episodes, eval_freq=max(eval_freq // n, 1),
-                              log_path=str(run_dir / "eval"), best_model_save_path=None, deterministic=True,
-                              verbose=0)]
+                              log_path=str(run_dir / "eval" / (f"from-{done_before}" if done_before else "")),
+                              best_model_save_path=None, deterministic=True, verbose=0)]
     start = time.perf_counter()
     model.learn(total_timesteps=max(total - done_before, 0), callback=callbacks, progress_bar=progress,
                 reset_num_timesteps=resume is None, tb_log_name=algo)

@@ -1,5 +1,6 @@
 # SAC for the residual on the WBOSC (rl-baselines3-zoo format; see ppo.yml). ResidualStart zeroes the actor's
-# mean and sets its log std to -2; learning_starts collects 10 000 steps with the zero residual (the WBOSC) first.
+# mean and sets its log std to -2; during learning_starts (10 000 steps) SB3 explores with uniformly random
+# residuals (up to the env's scale_rad, 0.05 rad) before the first update.
 NaoKickResidual-v1:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
