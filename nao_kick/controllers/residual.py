@@ -61,6 +61,11 @@ class ResidualKick:
         self._q_base = np.zeros(NUM_LOLA_JOINTS)
         self._base_action = np.zeros(NUM_LOLA_JOINTS, np.float32)
 
+    @property
+    def backend(self) -> str:
+        """The WBOSC's backend ("compiled" | "python")."""
+        return self.base.backend
+
     def reset(self, obs: np.ndarray) -> None:
         """A new episode from its first observation (then ``observe`` or ``act`` it, as every later one)."""
         self.base.reset(obs)
