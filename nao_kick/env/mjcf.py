@@ -373,16 +373,17 @@ _KICK_BALL_QPOS = [KICK_SCENE_ROBOT_XY[0] + nao.KICK_SPOT[0], KICK_SCENE_ROBOT_X
                    nao.BALL_RADIUS, 1.0, 0.0, 0.0, 0.0]
 
 
+# the projectile is blue, so that the ball detector never takes it for the ball; it waits beside the field until
+# NaoSim.throw_projectile
 _PROJECTILE_MATERIAL = '    <material name="projectile" rgba="0.2 0.3 0.9 1"/>\n'
 
 
-def _projectile_xml() -> str:
-    """A second SPL-sized ball (blue, so that the ball detector never takes it for the ball), parked beside the
-    field until ``NaoSim.throw_projectile``."""
-    return f"""    <body name="{PROJECTILE_BODY}" pos="{_f(*PROJECTILE_PARK_XY, nao.BALL_RADIUS)}">
-      <freejoint name="{PROJECTILE_BODY}"/>
-      <geom name="{PROJECTILE_BODY}" type="sphere" size="{nao.BALL_RADIUS:.10g}" mass="{nao.BALL_MASS:.10g}"
-            material="projectile" condim="6" priority="1" friction="0.7 0.005 {BALL_ROLLING_FRICTION:.10g}"
+def _ball_body_xml(name: str, pos: tuple[float, ...], material: str) -> str:
+    """A free SPL ball (body, free joint and geom all called ``name``): the kick's ball or the projectile."""
+    return f"""    <body name="{name}" pos="{_f(*pos)}">
+      <freejoint name="{name}"/>
+      <geom name="{name}" type="sphere" size="{nao.BALL_RADIUS:.10g}" mass="{nao.BALL_MASS:.10g}"
+            material="{material}" condim="6" priority="1" friction="0.7 0.005 {BALL_ROLLING_FRICTION:.10g}"
             contype="{_BIT_ENV}" conaffinity="{_BIT_ROBOT | _BIT_ENV}"
             solref="{BALL_CONTACT_TIMECONST:.10g} {BALL_DAMPING_RATIO:.10g}"/>
     </body>
@@ -406,14 +407,9 @@ def _field_and_ball_xml(projectile: bool = False) -> str:
     <light pos="0 0 4" dir="0 0 -1" directional="true" castshadow="false"/>
     <geom name="{FLOOR_GEOM}" type="plane" size="{_f(nao.CARPET_LENGTH / 2, nao.CARPET_WIDTH / 2, 0.05)}"
           material="carpet" contype="{_BIT_ENV}" conaffinity="{_BIT_ROBOT | _BIT_ENV}" friction="0.7 0.005 0.0001"/>
-{_field_lines_xml()}{_goals_xml()}    <body name="{BALL_BODY}" pos="{_f(*_KICK_BALL_QPOS[:3])}">
-      <freejoint name="ball"/>
-      <geom name="{BALL_GEOM}" type="sphere" size="{nao.BALL_RADIUS:.10g}" mass="{nao.BALL_MASS:.10g}"
-            material="ball" condim="6" priority="1" friction="0.7 0.005 {BALL_ROLLING_FRICTION:.10g}"
-            contype="{_BIT_ENV}" conaffinity="{_BIT_ROBOT | _BIT_ENV}"
-            solref="{BALL_CONTACT_TIMECONST:.10g} {BALL_DAMPING_RATIO:.10g}"/>
-    </body>
-{_projectile_xml() if projectile else ""}  </worldbody>
+{_field_lines_xml()}{_goals_xml()}{_ball_body_xml(BALL_BODY, _KICK_BALL_QPOS[:3], "ball")}\
+{_ball_body_xml(PROJECTILE_BODY, (*PROJECTILE_PARK_XY, nao.BALL_RADIUS), "projectile") if projectile else ""}\
+  </worldbody>
 """
 
 
