@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from nao_kick.controllers.kick_planner import feet_clearance, footprint_separation, sole_footprint
+from nao_kick.controllers.kick_planner import FEET_GAP, feet_clearance, footprint_separation, sole_footprint
 from nao_kick.controllers.support_step import PRESS_DEPTH, STEP_HEIGHT, StepTiming, SupportStep
 from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
 from nao_kick.env.kick_env import NaoKickEnv
@@ -61,6 +61,19 @@ def test_batched_clearance_equals_one_pose_at_a_time():
     # two axis-aligned soles side by side: the separation is their gap
     a, b = sole_footprint("left", np.array((0.0, 0.05)), 0.0), sole_footprint("right", np.array((0.0, -0.05)), 0.0)
     assert float(footprint_separation(a, b)) == pytest.approx(0.1 - nao.SOLE_SIZE[1] + 2 * nao.SOLE_CENTER_Y_OUTBOARD)
+
+
+@pytest.mark.parametrize("foot", ["left", "right"])
+def test_the_closed_form_clearance_is_the_separating_axis_test_of_the_footprints(foot):
+    """feet_clearance (closed form, the planner's hot path) against the general polygon test on the corners."""
+    rng = np.random.default_rng(1)
+    soles, yaws = rng.uniform((-0.15, -0.2), (0.25, 0.2), size=(5000, 2)), rng.uniform(-1.5, 1.5, size=5000)
+    other = "right" if foot == "left" else "left"
+    support = np.array((0.01, 0.05 if other == "left" else -0.05))
+    reference = footprint_separation(sole_footprint(foot, soles, yaws), sole_footprint(other, support, 0.0)) - FEET_GAP
+    clearance = feet_clearance(foot, soles, yaws, support)
+    np.testing.assert_allclose(clearance, reference, atol=1e-12)
+    assert (clearance < -0.05).any() and (clearance > 0.05).any()
 
 
 STEPPING = WboscConfig(support_steps=((0.02, 0.0), (-0.03, 0.0)))  # (the default kick never steps)

@@ -286,10 +286,23 @@ def footprint_separation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def feet_clearance(foot: str, sole_xy: np.ndarray, yaw: float | np.ndarray, support_xy: np.ndarray) -> np.ndarray:
     """Clearance [m] of the kick sole (at ``sole_xy``, turned by ``yaw``; batched as ``sole_footprint``) from
-    the flat support sole, less the required ``FEET_GAP``: ≥ 0 means clear."""
-    support = "right" if foot == "left" else "left"
-    kick = sole_footprint(foot, np.asarray(sole_xy)[..., :2], yaw)
-    return footprint_separation(kick, sole_footprint(support, np.asarray(support_xy)[:2], 0.0)) - FEET_GAP
+    the flat support sole, less the required ``FEET_GAP``: ≥ 0 means clear.
+
+    ``footprint_separation`` of the two ``sole_footprint`` rectangles in closed form (the planner's hot path): the
+    separating-axis gap along each box's two axes is |Δcentre · n| less both boxes' half extents along n."""
+    side = 1.0 if foot == "left" else -1.0
+    yaw = np.asarray(yaw, dtype=float)
+    c, s = np.cos(yaw), np.sin(yaw)
+    cx, cy, hx, hy = nao.SOLE_CENTER_X, nao.SOLE_CENTER_Y_OUTBOARD, nao.SOLE_SIZE[0] / 2, nao.SOLE_SIZE[1] / 2
+    sole_xy = np.asarray(sole_xy, dtype=float)[..., :2]
+    dx = support_xy[0] + cx - (sole_xy[..., 0] + c * cx - s * side * cy)  # box centre to box centre
+    dy = support_xy[1] - side * cy - (sole_xy[..., 1] + s * cx + c * side * cy)
+    ac, as_ = np.abs(c), np.abs(s)
+    gaps = (np.abs(dx) - (hx + hx * ac + hy * as_),  # along the support sole's axes (x, y)
+            np.abs(dy) - (hy + hx * as_ + hy * ac),
+            np.abs(c * dx + s * dy) - (hx + hx * ac + hy * as_),  # along the kick sole's axes
+            np.abs(c * dy - s * dx) - (hy + hx * as_ + hy * ac))
+    return np.maximum(np.maximum(gaps[0], gaps[1]), np.maximum(gaps[2], gaps[3])) - FEET_GAP
 
 
 def touch_offset(foot: str, ball_xy: np.ndarray, direction: float, sole_xy: np.ndarray) -> float:
