@@ -132,16 +132,22 @@ def _cmd_export(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from nao_kick.deploy.runtime import KickRuntime, serve
+    from nao_kick.deploy.runtime import PLAN_LATENCY_CYCLES, KickRuntime, serve
 
-    runtime = KickRuntime(args.bundle, backend=args.backend, ramp_s=args.ramp_s,
-                          command=(args.direction_deg, args.distance), timing=args.timing)
-    stats = serve(runtime, args.socket)
+    latency = PLAN_LATENCY_CYCLES if args.plan_latency is None else args.plan_latency
+    with KickRuntime(args.bundle, backend=args.backend, ramp_s=args.ramp_s,
+                     command=(args.direction_deg, args.distance), timing=args.timing,
+                     plan_latency_cycles=latency, plan_wait=args.plan_wait) as runtime:
+        stats = serve(runtime, args.socket)
+        planner = runtime.planner.stats
     times = np.array(stats.cycle_s) * 1e3
     print(f"{stats.cycles} cycles, {stats.malformed} malformed packets, {stats.errors} errors, {stats.overruns} "
           f"over budget, {stats.rate_clamped} rate-clamped" + (
               f"; cycle median {np.median(times):.2f} ms, p99 {np.percentile(times, 99):.2f} ms, max "
               f"{times.max():.2f} ms" if times.size else ""))
+    if planner.searches:
+        print(f"{planner.searches} plan searches (median {np.median(planner.search_s) * 1e3:.1f} ms in the planner "
+              f"process), {planner.late} late")
     return 0
 
 
@@ -192,10 +198,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         from nao_kick.bench.runtime import run
 
         out = run(bundle=args.bundle)
-        for key in ("cycle", "cycle_without_plan_search", "cycle_with_plan_search"):
+        for key in ("cycle", "cycle_without_plan_search", "cycle_while_plan_search_runs", "first_cycle_of_a_kick",
+                    "plan_search_in_planner_process"):
             row = out[key]
-            print(f"{key:27s} n {row['n']:5d}" + (f"  median {row['median_ms']:.3f} ms  p99 {row['p99_ms']:.3f} ms  "
+            print(f"{key:30s} n {row['n']:5d}" + (f"  median {row['median_ms']:.3f} ms  p99 {row['p99_ms']:.3f} ms  "
                                                    f"max {row['max_ms']:.2f} ms" if row["n"] else ""))
+        print(f"plan latency {out['plan_latency_cycles']} cycles, {out['late_plans']} plans late")
         for backend, row in out["residual_network"].items():
             print(f"residual network ({backend:5s})  median {row['median_ms']:.3f} ms  p99 {row['p99_ms']:.3f} ms")
         print(f"period {out['period_ms']:.1f} ms, budget {out['budget_ms']:.1f} ms, overruns {out['overruns']}")
@@ -371,6 +379,11 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--timing", default="v6", help="the robot's timing (LoLA: v6); a bundle of another is refused")
     ru.add_argument("--direction-deg", type=float, default=0.0, help="the kick command without KickCommand packets")
     ru.add_argument("--distance", type=float, default=2.0, help="[m] the kick command without KickCommand packets")
+    ru.add_argument("--plan-latency", type=int, default=None,
+                    help="cycles from asking for a kick plan to its taking effect (the search runs in a process of "
+                         "its own; default: deploy.runtime.PLAN_LATENCY_CYCLES, 10)")
+    ru.add_argument("--plan-wait", action="store_true",
+                    help="a late plan waits for its due cycle (the in-process controller's commands, exactly)")
     ru.set_defaults(func=_cmd_run)
 
     ls = sub.add_parser("lola-sim", help="serve LoLA from the simulation (one client; lock-step unless --realtime)")

@@ -58,11 +58,14 @@ def test_the_runtime_imports_no_simulator_nor_training_stack():
 
 
 def test_over_the_lola_socket_the_kick_is_the_in_process_kick(bundle, tmp_path):
-    """``nao-kick lola-sim`` in its own process, the runtime here: the episodes equal the in-process evaluation
-    of the same policy on the same seeds (lock-step: the same numbers)."""
+    """``nao-kick lola-sim`` in its own process, the runtime here with its plan search in a third: the episodes
+    equal the in-process evaluation of the same policy on the same seeds, planning inline with the runtime's plan
+    latency (lock-step, and late plans waited for: the same numbers)."""
+    from nao_kick.controllers.planning import InlinePlanner
+    from nao_kick.deploy.runtime import PLAN_LATENCY_CYCLES
     from nao_kick.env.kick_env import NaoKickEnv
-    from nao_kick.eval.entries import entry_factory, policy_entry
     from nao_kick.eval.runner import play
+    from nao_kick.training.policy_dir import policy_controller
 
     bundle_dir, policy = bundle
     sock, rows_path = str(tmp_path / "lola.sock"), tmp_path / "rows.json"
@@ -71,37 +74,41 @@ def test_over_the_lola_socket_the_kick_is_the_in_process_kick(bundle, tmp_path):
                                "--socket", sock, "--json", str(rows_path)], stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)
     try:
-        stats = serve(KickRuntime(bundle_dir, ramp_s=0.0), sock, connect_timeout_s=60.0)
+        with KickRuntime(bundle_dir, ramp_s=0.0, plan_wait=True) as runtime:
+            stats = serve(runtime, sock, connect_timeout_s=60.0)
         _, err = server.communicate(timeout=120)
     finally:
         server.kill()
     assert server.returncode == 0, err[-2000:]
     over_socket = json.loads(rows_path.read_text())["episodes"]
     env = NaoKickEnv(**CONDITIONS)
-    in_process = [play(env, entry_factory(policy_entry(policy))(env.robot_spec), seed) for seed in (1000, 1001)]
+    in_process = [play(env, policy_controller(policy, env.robot_spec, InlinePlanner(PLAN_LATENCY_CYCLES)), seed)
+                  for seed in (1000, 1001)]
     for a, b in zip(over_socket, in_process, strict=True):
         assert a["steps"] == b["steps"] and a["ball_contacts"] == b["ball_contacts"] >= 1
         assert a["rest_distance_to_target_m"] == pytest.approx(b["rest_distance_to_target_m"], abs=1e-4)
     assert stats.malformed == 0 and stats.rate_clamped == 0 and stats.cycles == sum(r["steps"] for r in over_socket)
+    assert runtime.planner.stats.searches >= 2  # the plans came from the planner process
 
 
 def test_ramp_fall_chest_button_and_a_malformed_packet(bundle):
-    runtime = KickRuntime(bundle[0], ramp_s=0.12)  # 10 cycles at 12 ms
-    stiffness = [_command(runtime.cycle(_standing_packet()))[1][0] for _ in range(5)]
-    assert np.allclose(np.diff(stiffness), runtime.dt / 0.12) and runtime.mode == "RAMP"
-    held, s = _command(runtime.cycle(b"\xc1 not msgpack"))  # malformed: the measured posture, the same stiffness
-    assert runtime.stats.malformed == 1 and np.allclose(held, HOME, atol=1e-6) and s[0] == pytest.approx(stiffness[-1])
-    for _ in range(10):
-        runtime.cycle(_standing_packet())
-    assert runtime.mode == "KICK"
-    q, s = _command(runtime.cycle(_standing_packet(roll=FALL_ANGLE + 0.1)))
-    assert runtime.mode == "FALLEN" and np.allclose(s, PROTECTIVE_STIFFNESS)
-    toward = np.abs(q - runtime.protective) < np.abs(HOME - runtime.protective) - 1e-9  # within the rate clamp
-    assert toward[np.abs(HOME - runtime.protective) > 1e-3].all()
-    _, s_before = _command(runtime.cycle(_standing_packet(chest=True)))
-    assert runtime.mode == "STOP"
-    later = [_command(runtime.cycle(_standing_packet(chest=True)))[1][0] for _ in range(12)]
-    assert later[0] < s_before[0] and later[-1] == 0.0  # down to off over the ramp
+    with KickRuntime(bundle[0], ramp_s=0.12) as runtime:  # 10 cycles at 12 ms
+        stiffness = [_command(runtime.cycle(_standing_packet()))[1][0] for _ in range(5)]
+        assert np.allclose(np.diff(stiffness), runtime.dt / 0.12) and runtime.mode == "RAMP"
+        held, s = _command(runtime.cycle(b"\xc1 not msgpack"))  # malformed: the measured posture, the same stiffness
+        assert runtime.stats.malformed == 1 and np.allclose(held, HOME, atol=1e-6)
+        assert s[0] == pytest.approx(stiffness[-1])
+        for _ in range(10):
+            runtime.cycle(_standing_packet())
+        assert runtime.mode == "KICK"
+        q, s = _command(runtime.cycle(_standing_packet(roll=FALL_ANGLE + 0.1)))
+        assert runtime.mode == "FALLEN" and np.allclose(s, PROTECTIVE_STIFFNESS)
+        toward = np.abs(q - runtime.protective) < np.abs(HOME - runtime.protective) - 1e-9  # within the rate clamp
+        assert toward[np.abs(HOME - runtime.protective) > 1e-3].all()
+        _, s_before = _command(runtime.cycle(_standing_packet(chest=True)))
+        assert runtime.mode == "STOP"
+        later = [_command(runtime.cycle(_standing_packet(chest=True)))[1][0] for _ in range(12)]
+        assert later[0] < s_before[0] and later[-1] == 0.0  # down to off over the ramp
 
 
 def test_a_bundle_for_another_robot_model_is_refused(bundle, tmp_path):
@@ -123,7 +130,7 @@ _keys = st.sampled_from([k for k, _ in SENSOR_KEYS] + ["Touch", "Ball", "KickCom
 @given(st.one_of(st.dictionaries(_keys, st.one_of(_arrays, _numbers), max_size=10), st.binary(max_size=64),
                  _arrays, _numbers))
 def test_fuzzed_packets_never_crash_the_runtime_nor_leave_the_limits(bundle, data):
-    runtime = _FUZZ_RUNTIME.setdefault("r", KickRuntime(bundle[0], ramp_s=0.0))
+    runtime = _fuzz_runtime("r", bundle[0])
     for raw in (_standing_packet(), data, _safe_pack(data)):  # a good packet, the object as decoded, its bytes
         q, s = _command(runtime.cycle(raw))
         assert np.isfinite(q).all() and np.all((q >= LOWER - 1e-6) & (q <= UPPER + 1e-6))
@@ -131,6 +138,13 @@ def test_fuzzed_packets_never_crash_the_runtime_nor_leave_the_limits(bundle, dat
 
 
 _FUZZ_RUNTIME: dict = {}
+
+
+def _fuzz_runtime(name: str, bundle_dir) -> KickRuntime:
+    """One runtime per fuzz test, kept across its examples (the state a long run builds up is part of the test)."""
+    if name not in _FUZZ_RUNTIME:
+        _FUZZ_RUNTIME[name] = KickRuntime(bundle_dir, ramp_s=0.0)
+    return _FUZZ_RUNTIME[name]
 
 
 def _safe_pack(data) -> bytes:
@@ -145,7 +159,7 @@ def _safe_pack(data) -> bytes:
        st.floats(allow_nan=True, allow_infinity=True, width=32))
 def test_a_valid_packet_with_one_wild_value_while_kicking(bundle, key, index, value):
     """A packet of the right shape with one value anywhere (NaN, ±inf, huge) in the middle of a kick."""
-    runtime = _FUZZ_RUNTIME.setdefault("kick", KickRuntime(bundle[0], ramp_s=0.0))
+    runtime = _fuzz_runtime("kick", bundle[0])
     runtime.cycle(_standing_packet())
     good = msgpack.unpackb(_standing_packet())
     good[key][index % len(good[key])] = value
@@ -155,11 +169,11 @@ def test_a_valid_packet_with_one_wild_value_while_kicking(bundle, key, index, va
 
 
 def test_while_kicking_a_malformed_packet_holds_the_last_command(bundle):
-    runtime = KickRuntime(bundle[0], ramp_s=0.0)
-    for _ in range(3):
-        last, _ = _command(runtime.cycle(_standing_packet()))
-    held, s = _command(runtime.cycle(b"\x93 broken"))
-    assert runtime.mode == "KICK" and np.allclose(held, last, atol=1e-6) and np.allclose(s, 1.0)
+    with KickRuntime(bundle[0], ramp_s=0.0) as runtime:
+        for _ in range(3):
+            last, _ = _command(runtime.cycle(_standing_packet()))
+        held, s = _command(runtime.cycle(b"\x93 broken"))
+        assert runtime.mode == "KICK" and np.allclose(held, last, atol=1e-6) and np.allclose(s, 1.0)
 
 
 def test_a_bundle_of_another_timing_or_a_network_of_another_shape_is_refused(bundle, monkeypatch):

@@ -2,10 +2,11 @@
 packet out (``KickRuntime.cycle``: parse, observation, WBOSC, residual, safety, pack) — over whole kicks served by
 the simulation in process (lock-step, as ``nao-kick lola-sim`` serves them, without the socket).
 
-Cycles in which the kick plan was searched (at the ball's first sight, or when its estimate moves before lift-off)
-are reported apart: the search still runs inside the cycle. The residual network alone (ONNX Runtime and numpy)
-is timed on the episodes' residual observations. Without ``bundle`` an untrained v6 bundle is exported to a
-temporary folder.
+The plan search runs in the runtime's planner process (``controllers/planning.py``); cycles while a search is in
+flight (asked for, not yet taken) and each kick's first cycle (which builds the waiting kick's one plan) are also
+reported apart, with the searches' own times in the planner process. The residual network alone (ONNX Runtime
+and numpy) is timed on the episodes' residual observations. Without ``bundle`` an untrained v6 bundle is exported
+to a temporary folder.
 """
 
 from __future__ import annotations
@@ -40,15 +41,8 @@ def run(bundle: Path | str | None = None, episodes: int = 3, seed: int = 5000) -
         runtime = KickRuntime(bundle, ramp_s=0.0)
         timing = runtime.bundle.contract["timing"]["name"]
         env = NaoKickEnv(timing=timing, ball_obs="vision_model")
-        planned: list[bool] = []
-        base = runtime.kick.base
-        make_plan = base._make_plan
-
-        def counting(*args, **kwargs):
-            planned[-1] = True
-            return make_plan(*args, **kwargs)
-
-        base._make_plan = counting
+        planning: list[bool] = []  # a search in flight during the cycle
+        first: list[bool] = []  # a kick's first cycle
         residual_obs = []
         observe = runtime.kick.observe
 
@@ -60,16 +54,21 @@ def run(bundle: Path | str | None = None, episodes: int = 3, seed: int = 5000) -
         runtime.kick.observe = recording
         for i in range(episodes):
             obs, _ = env.reset(seed=seed + i)
+            first.append(True)
             while True:
-                planned.append(False)
+                in_flight = runtime.planner.pending
                 out = msgpack.unpackb(runtime.cycle(sensor_packet(env, obs, i)))
+                planning.append(in_flight or runtime.planner.pending)
+                first.append(False)
                 env.set_stiffness(np.array(out["Stiffness"]))
                 obs, _, terminated, truncated, _ = env.step(targets_to_action(np.array(out["Position"])))
                 if terminated or truncated:
                     break
         env.close()
-        ms = np.array(runtime.stats.cycle_s)[-len(planned):] * 1e3
-        flags = np.array(planned)
+        runtime.close()
+        ms = np.array(runtime.stats.cycle_s)[-len(planning):] * 1e3
+        flags, first = np.array(planning), np.array(first[:len(planning)])
+        planner = runtime.planner.stats
         z = np.array(residual_obs[:500], np.float32)
         network = {}
         for backend in ("onnx", "numpy"):
@@ -81,7 +80,10 @@ def run(bundle: Path | str | None = None, episodes: int = 3, seed: int = 5000) -
                 times.append(time.perf_counter() - t0)
             network[backend] = _percentiles(np.array(times) * 1e3)
     return {"benchmark": "runtime", "timing": timing, "episodes": episodes, "seed": seed,
-            "cycle": _percentiles(ms), "cycle_without_plan_search": _percentiles(ms[~flags]),
-            "cycle_with_plan_search": _percentiles(ms[flags]), "budget_ms": runtime.budget_s * 1e3,
+            "cycle": _percentiles(ms), "cycle_without_plan_search": _percentiles(ms[~flags & ~first]),
+            "cycle_while_plan_search_runs": _percentiles(ms[flags & ~first]), "first_cycle_of_a_kick": _percentiles(
+                ms[first]), "plan_search_in_planner_process": _percentiles(np.array(planner.search_s) * 1e3),
+            "plan_latency_cycles": runtime.planner.latency_cycles, "late_plans": planner.late,
+            "budget_ms": runtime.budget_s * 1e3,
             "overruns": runtime.stats.overruns, "residual_network": network,
             "period_ms": runtime.dt * 1e3}

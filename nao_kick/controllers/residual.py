@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nao_kick.controllers.planning import Planner
 from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, WboscConfig, WboscKickController
 from nao_kick.robot.action import LOWER, UPPER, action_to_targets, targets_to_action
 from nao_kick.robot.lola import NUM_LOLA_JOINTS
@@ -47,14 +48,15 @@ def frame_size(spec: RobotSpec) -> int:
 
 
 class ResidualKick:
-    """The WBOSC plus a residual policy (``policy=None``: a zero residual, the WBOSC alone)."""
+    """The WBOSC plus a residual policy (``policy=None``: a zero residual, the WBOSC alone); ``planner`` runs the
+    WBOSC's plan search (``WboscKickController``)."""
 
     def __init__(self, spec: RobotSpec, config: ResidualConfig | None = None,
-                 policy: ResidualPolicy | None = None) -> None:
+                 policy: ResidualPolicy | None = None, planner: Planner | None = None) -> None:
         if spec.control_stiffness:
             raise ValueError("the residual acts on joint targets only: build the env without control_stiffness")
         self.spec, self.config, self.policy = spec, config or ResidualConfig(), policy
-        self.base = WboscKickController(spec, WboscConfig(balance=self.config.base))
+        self.base = WboscKickController(spec, WboscConfig(balance=self.config.base), planner)
         self.observation_size = frame_size(spec) * self.config.history
         self._time_index = spec.observation_layout["time"][0]
         self._frames: deque[np.ndarray] = deque(maxlen=self.config.history)

@@ -9,7 +9,9 @@ does not fit from where the robot stands, the support foot steps first (``suppor
 kick foot carries the robot). Registered as ``wbosc-cp`` and ``wbosc-cmm``. The controller is built from a
 ``RobotSpec`` and sees observations only.
 
-Planning is Python on both backends; the compiled backend runs the rest of each cycle (estimate, plan clock,
+The plan search (``kick_search.py``) is Python on both backends and runs on the controller's planner
+(``planning.py``: inline by default; in a process of its own on the robot, the plan taking effect a fixed number of
+cycles after it was asked for); the compiled backend runs the rest of each cycle (estimate, plan clock,
 references, gaze, balance, tasks, solve, interface, action) in C++ (``kick_cycle.hpp``), this module's ``act``
 and ``_solve_at`` being its reference.
 """
@@ -26,7 +28,16 @@ from nao_kick.controllers import compiled
 from nao_kick.controllers.balance import BALANCE_CONTROLLERS, CapturePointBalance
 from nao_kick.controllers.interfaces import BlackBoxInterface, IntegrationInterface, ServoGains
 from nao_kick.controllers.kick_calibration import KickCalibration, default_calibration_path
-from nao_kick.controllers.kick_planner import REPLAN_DISTANCE, KickPlan, KickTiming, choose_foot, smoothstep
+from nao_kick.controllers.kick_planner import REPLAN_DISTANCE, KickPlan, KickTiming, smoothstep
+from nao_kick.controllers.kick_search import (
+    WAITING_START,
+    KickSearch,
+    PlanRequest,
+    StandingPose,
+    other_foot,
+    side_sign,
+)
+from nao_kick.controllers.planning import InlinePlanner, Planner
 from nao_kick.controllers.registry import register_controller
 from nao_kick.controllers.support_step import StepTiming, SupportStep
 from nao_kick.controllers.tasks import FrameTask, OrientationTask, PostureTask, Task
@@ -38,23 +49,7 @@ from nao_kick.robot.estimation import StateEstimator
 from nao_kick.robot.lola import LOLA_JOINTS, NUM_LOLA_JOINTS
 from nao_kick.robot.spec import RobotSpec
 
-NOMINAL_SPOT_X = nao.KICK_SPOT[0]  # [m] the calibration's ball offsets are measured from here
-DIRECTION_SLACK_DEG = 8.0  # [deg] how far the kick may turn from the commanded direction to fit the feet
-DIRECTION_STEP_DEG = 2.0  # [deg] steps of that search
-SMALL_TURN_DEG = 4.0  # [deg] the most a kick after a support step turns from the commanded direction
 MAX_SUPPORT_STEP = 0.06  # [m] the longest support step a config may ask for (about a NAO walking step)
-FIT_TOLERANCE = 0.004  # [m] a kick fits if its feet come this much closer than FEET_GAP at most
-STRENGTH_MARGIN = 1.1  # a kick is planned from where the calibration's strongest kick goes this much farther
-# Kicks sent inwards (towards the support foot's side) by more than MAX_INWARD_DEG [deg], or by more than
-# CRAMPED_TURN_DEG for a ball nearer than CRAMPED_BALL_X [m] (x from the nominal spot, after any support step) or
-# wider than WIDE_BALL_Y [m] outboard of the kick foot's nominal spot,
-# fold the swing leg onto its joint limits (hip roll, knee, ankle roll) and fell in a fifth of the kicks: such
-# a kick is cramped; a support step is sought (when configured), else it is sent that far inwards, no farther
-# (a command of 30° inwards then misses by 10°)
-MAX_INWARD_DEG = 20.0
-CRAMPED_BALL_X = -0.07
-CRAMPED_TURN_DEG = 12.0
-WIDE_BALL_Y = 0.02
 STEP_COM_INWARD = 0.015  # [m] see _step_com_xy
 KICK_PHASES = ("shift", "lift", "swing", "strike", "wrap", "recover", "place", "settle", "unshift", "done")
 # WboscKickController.plan_features: what the kick plan says of a control cycle (a residual policy's input)
@@ -63,8 +58,6 @@ PLAN_FEATURES = (*(f"phase_{p}" for p in KICK_PHASES), "stepping", "kick_foot", 
 SWING_PHASES = ("swing", "strike", "wrap")  # the kick leg swings (balance's swing_free_axes, torso_swing_gains)
 SUPPORT_MARGIN = 0.015  # [m] the desired CoP stays this far inside the sole
 MAX_TORSO_LEAN = 0.5  # [rad] the most a config may ask the torso to lean before the strike
-WAITING_START = 1.0e4  # [s] the start of a kick planned before the ball was seen (it waits: re-planned at sight)
-LOOK_SPOT = (nao.KICK_SPOT[0] - 0.03, 0.0)  # [m] where the robot looks for the ball before it has seen it
 MAX_TOUCHDOWN_WAIT = 0.5  # [s] the longest the plan waits for a late foot to touch down
 CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
 
@@ -98,7 +91,7 @@ class WboscConfig:
     timing: KickTiming = field(default_factory=KickTiming)
     step_timing: StepTiming = field(default_factory=StepTiming)
     support_steps: tuple[tuple[float, float], ...] = ()  # [m] (forward, outward)
-    # support-foot steps tried, in this order, where the kick does not fit standing (see _make_plan); () never
+    # support-foot steps tried, in this order, where the kick does not fit standing (see KickSearch.plan); () never
     # steps
     support_com_x: float = 0.065  # [m] CoM reference ahead of the support ankle on one leg: far forward in the
     # sole (it ends at 0.11 m), so the hip moves forward and gives the kick leg reach
@@ -164,7 +157,10 @@ def _sole_box(center: np.ndarray, side: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 class WboscKickController:
-    def __init__(self, spec: RobotSpec, config: WboscConfig | None = None) -> None:
+    """The WBOSC kick for the robot ``spec``; ``planner`` runs its plan search (default: ``InlinePlanner()``, in
+    the control cycle that asks for the plan; the robot's runtime passes a ``ProcessPlanner``)."""
+
+    def __init__(self, spec: RobotSpec, config: WboscConfig | None = None, planner: Planner | None = None) -> None:
         self.spec, self.config = spec, config or WboscConfig()
         self.dyn = NaoDynamics()  # planning, and the hot path of the python backend
         use_core = self.config.backend == "compiled" or (self.config.backend == "auto" and compiled.available())
@@ -197,6 +193,9 @@ class WboscKickController:
         own = default_calibration_path(self.config.balance, spec.timing)  # else the 100 Hz one
         path = self.config.calibration_path or (own if own.exists() else default_calibration_path(self.config.balance))
         self.calibration = KickCalibration.load(path) if needs_calibration else None
+        self.search = KickSearch(self.config, self.calibration)
+        self.planner = planner if planner is not None else InlinePlanner()
+        self.planner.start(self.search)
         self._stiffness_action = np.ones(spec.action_size - NUM_LOLA_JOINTS) if spec.control_stiffness else None
         self.cycle = compiled.make_kick_cycle(self.core, **self._cycle_settings()) if use_core else None
 
@@ -244,7 +243,9 @@ class WboscKickController:
         # the hips on one leg, as plans expect them: the CoM moved support_com_x ahead of the ankle, crouched
         # (from the standing pose, so a plan remade while the robot moves sees the same reach)
         on_one_leg = np.array((self.config.support_com_x - self.dyn.com[0], 0.0, -CROUCH))
-        self._hips_on_one_leg = {s: self.dyn.frame_pose(f).translation + on_one_leg for s, f in self.hips.items()}
+        self.pose = StandingPose({s: p.copy() for s, p in self._feet_start.items()},
+                                 {s: self.dyn.frame_pose(f).translation + on_one_leg for s, f in self.hips.items()})
+        self.planner.reset(self.pose)
         self.com_height = float(self.dyn.com[2])
         if self.cycle is not None:
             self.cycle.reset(self._feet_start["left"][:2], self._feet_start["right"][:2], self.com_height)
@@ -254,7 +255,15 @@ class WboscKickController:
         self._delay = 0.0
         self._waiting_since: float | None = None  # [s] since when a late foot is awaited
         self._ball_seen = bool(o["ball_visible"][0] > 0)
-        self._set_plan(*self._make_plan(o, t_start=0.0 if self._ball_seen else WAITING_START))
+        self._cycle = 0  # control cycles since the reset (the planner's clock)
+        latency = self.planner.latency_cycles
+        if latency == 0:  # the first plan now (waiting for the ball's first sight if it is not seen)
+            self._submit(o, t_start=0.0 if self._ball_seen else WAITING_START)
+            self._set_plan(*self.planner.take(0)[1])
+        else:  # the planner's: until its plan is due, one kick planned at the look spot waits
+            self._set_plan(*self.search.waiting_plan(o["command"], self.pose))
+            if self._ball_seen:
+                self._submit(o, t_start=latency * self.spec.control_dt)
         # the python backend's state (the compiled cycle keeps its own)
         self.last_qdd: np.ndarray | None = None  # the previous cycle's constrained accelerations
         # the last solve's (q, v, support frame ids, tasks in priority order), for inspection and benchmarks
@@ -275,6 +284,8 @@ class WboscKickController:
     def act(self, obs: np.ndarray) -> np.ndarray:
         t = float(obs[self._time_index])
         self._replan(obs, t)
+        self._take_plan(t)
+        self._cycle += 1
         if self.cycle is not None:
             return self.cycle.act(obs)
         o = self._parse(obs)
@@ -313,12 +324,14 @@ class WboscKickController:
         return out
 
     def _replan(self, obs: np.ndarray, t: float) -> None:
-        """A new plan at the ball's first sight, or when its estimate moved before the kick foot lifts."""
-        if not obs[self._visible_index] > 0:
+        """Ask for a plan at the ball's first sight, or when its estimate moved before the kick foot lifts (not
+        while a search is in flight)."""
+        if not obs[self._visible_index] > 0 or self.planner.pending:
             return
-        if not self._ball_seen:  # first sight: the kick starts now
+        if not self._ball_seen:  # first sight: the kick starts when its plan takes effect
             self._ball_seen = True
-            self._set_plan(*self._make_plan(self._parse(obs), t_start=t - self.plan_delay))
+            self._submit(self._parse(obs), t_start=t - self.plan_delay + self.planner.latency_cycles
+                         * self.spec.control_dt)
             return
         ball = self.plan.ball_xy
         if math.hypot(float(obs[self._ball_index]) - ball[0], float(obs[self._ball_index + 1]) - ball[1]) \
@@ -327,9 +340,29 @@ class WboscKickController:
         t -= self.plan_delay
         first = self.step if self.step is not None else self.plan
         if t < first.t_lift:
-            self._set_plan(*self._make_plan(self._parse(obs), keep_foot=True, t_start=first.t_start))
+            self._submit(self._parse(obs), foot=self.plan.foot, t_start=first.t_start)
         elif t < self.plan.t_lift:  # the support step is under way: remake the kick from where it ends
-            self._set_plan(*self._make_plan(self._parse(obs), keep_foot=True, keep_step=True))
+            self._submit(self._parse(obs), foot=self.plan.foot, step=self.step)
+
+    def _submit(self, o: dict[str, np.ndarray], foot: str | None = None, step: SupportStep | None = None,
+                t_start: float = 0.0) -> None:
+        ball = o["ball_position"].copy() if o["ball_visible"][0] > 0 else None
+        self.planner.submit(PlanRequest(ball, o["command"].copy(), foot, step, t_start), self._cycle)
+
+    def _take_plan(self, t: float) -> None:
+        """The planner's result, if it is due this cycle; a re-plan is dropped if the foot it would have changed
+        has lifted meanwhile (only a planner with latency keeps it waiting that long)."""
+        taken = self.planner.take(self._cycle)
+        if taken is None:
+            return
+        request, (step, plan) = taken
+        tau = t - self.plan_delay
+        if request.step is not None:
+            if tau >= self.plan.t_lift:
+                return
+        elif request.foot is not None and tau >= (self.step if self.step is not None else self.plan).t_lift:
+            return
+        self._set_plan(step, plan)
 
     def _plan_time(self, t: float, down: list[bool]) -> float:
         """The plan's time at episode time t [s], given which feet are down (``down``: left, right): a foot that
@@ -389,7 +422,7 @@ class WboscKickController:
         self._look_at(q, ball_xy)
         com_height = self.com_height - CROUCH * r.crouch
         if r.single:
-            polygon = _sole_box(r.feet[r.stance], _side(r.stance))
+            polygon = _sole_box(r.feet[r.stance], side_sign(r.stance))
             contacts = [self.soles[r.stance]]
         else:
             lo_l, hi_l = _sole_box(r.feet["left"], 1.0)
@@ -466,7 +499,7 @@ class WboscKickController:
     def _stance_foot(self, t: float) -> str:
         """The foot that carries the robot at time t: the kick foot during a support step, else the other."""
         stepping = self.step is not None and t < self.step.t_done
-        return self.plan.foot if stepping else _other(self.plan.foot)
+        return self.plan.foot if stepping else other_foot(self.plan.foot)
 
     def com_reference(self, t: float) -> tuple[np.ndarray, float]:
         """The CoM ground reference (robot frame, xy [m]) at time t and how far [0…1] the robot is crouched
@@ -489,7 +522,7 @@ class WboscKickController:
     def _step_com_xy(feet: dict[str, np.ndarray], stance: str) -> np.ndarray:
         """CoM ground reference [m] while the support foot steps: over the stance sole's centre, moved inward
         by ``STEP_COM_INWARD`` (less spread for the stepping leg, whose ankle roll would reach its limit)."""
-        return feet[stance] + np.array((nao.SOLE_CENTER_X, -_side(stance) * STEP_COM_INWARD))
+        return feet[stance] + np.array((nao.SOLE_CENTER_X, -side_sign(stance) * STEP_COM_INWARD))
 
     def _feet_at(self, t: float) -> dict[str, np.ndarray]:
         """The soles' ground positions (robot frame, xy [m]) while standing at time t (before/after the step)."""
@@ -497,112 +530,6 @@ class WboscKickController:
         if self.step is not None and t >= self.step.t_done:
             feet[self.step.foot] = self.step.end[:2].copy()
         return feet
-
-    def _make_plan(self, o: dict[str, np.ndarray], keep_foot: bool = False, keep_step: bool = False,
-                   t_start: float = 0.0) -> tuple[SupportStep | None, KickPlan]:
-        """The support step (or None) and the kick plan for the ball estimate and the command, starting at
-        plan time ``t_start`` [s] (a ball not seen yet is assumed at ``LOOK_SPOT``).
-
-        Standing where it is, the robot turns the kick towards straight ahead (up to ``DIRECTION_SLACK_DEG``)
-        until the feet keep clear; that kick is taken if it fits (the leg reaches, the feet come no closer
-        than ``FEET_GAP − FIT_TOLERANCE``) and the calibration's strongest kick from there reaches
-        ``STRENGTH_MARGIN`` × the distance. Otherwise the support foot steps first (the first of
-        ``config.support_steps`` after which such a kick exists, turned by ``SMALL_TURN_DEG`` at most: a step
-        forward brings a far ball into the range of the strong kicks); if none helps, the kick without a
-        step. ``keep_step``: the step is under way and only the kick after it is remade.
-
-        Outward steps (room for outward kicks) were tried and left out: with the CoM over the stance foot the
-        stepping leg's ankle roll reaches its limit (−22.8°) at 2 cm, the foot lands tilted and rolls under
-        load; moving the CoM inward far enough takes the capture point out of the sole."""
-        ball = o["ball_position"].copy() if o["ball_visible"][0] > 0 else np.array(LOOK_SPOT)
-        cos_d, sin_d, distance = o["command"]
-        commanded, distance = math.atan2(sin_d, cos_d), float(distance)
-        sign = 1.0 if commanded < 0 else -1.0
-        turns = [math.radians(k * DIRECTION_STEP_DEG) * sign
-                 for k in range(int(DIRECTION_SLACK_DEG / DIRECTION_STEP_DEG) + 1)
-                 if k * DIRECTION_STEP_DEG <= abs(math.degrees(commanded)) + 1e-9]
-
-        def fits(step: SupportStep | None, plan: KickPlan) -> bool:
-            return (plan.in_reach and plan.clearance >= -FIT_TOLERANCE
-                    and (step is None or step.ball_clearance(ball) >= 0.0) and not cramped(step, plan))
-
-        def inward_limit(step: SupportStep | None, foot: str) -> float:
-            """The most [deg] a kick may send the ball inwards: less for a ball close to the feet or wide of them."""
-            shift = 0.0 if step is None else float(step.displacement[0])
-            close = ball[0] - shift - NOMINAL_SPOT_X < CRAMPED_BALL_X
-            wide = _side(foot) * ball[1] - nao.KICK_SPOT[1] > WIDE_BALL_Y
-            return CRAMPED_TURN_DEG if close or wide else MAX_INWARD_DEG
-
-        def cramped(step: SupportStep | None, plan: KickPlan) -> bool:
-            """A ball kicked steeply inwards: the swing folds the kick leg onto its joint limits."""
-            return inward_deg(plan) > inward_limit(step, plan.foot) + 1e-9
-
-        def inward_deg(plan: KickPlan) -> float:
-            """How far [deg] the ball is sent inwards of straight (towards the support foot's side)."""
-            return -_side(plan.foot) * (math.degrees(plan.direction) + self._aim_deg(plan.foot))
-
-        def search(displacement: tuple[float, float] | SupportStep | None, turns: list[float],
-                   foot: str | None = None) -> tuple[SupportStep | None, KickPlan, float]:
-            """The first reachable kick over the turns after the step, else the first that fits, else the
-            commanded one; and its strength [m]."""
-            candidates = [self._plan_for(ball, commanded + turn, distance, displacement, foot, t_start)
-                          for turn in turns]
-            return next((c for c in candidates if c[1].reachable and fits(*c[:2])),
-                        next((c for c in candidates if fits(*c[:2])), candidates[0]))
-
-        kept = self.plan.foot if keep_foot else None
-        if keep_step:
-            return search(self.step, turns, kept)[:2]
-        standing = search(None, turns, kept)
-        if fits(*standing[:2]) and standing[2] >= STRENGTH_MARGIN * distance:
-            return standing[:2]
-        small = [turn for turn in turns if abs(turn) <= math.radians(SMALL_TURN_DEG) + 1e-9]
-        for displacement in self.config.support_steps:
-            for foot in [kept] if kept else ["left", "right"]:
-                step, plan, strongest = search(displacement, small, foot)
-                if fits(step, plan) and strongest >= STRENGTH_MARGIN * distance:
-                    return step, plan
-        if cramped(None, standing[1]):  # no step helps: kick as far inwards as the leg can, no farther
-            foot = standing[1].foot
-            return search(None, [-_side(foot) * math.radians(inward_limit(None, foot)) - commanded], foot)[:2]
-        return standing[:2]
-
-    def _aim_deg(self, foot: str) -> float:
-        """The aim correction [deg] the plans of ``foot`` carry (the kick aims this much off the command)."""
-        return self.calibration.aim_offset_deg(foot) if self.config.aim_correction else 0.0
-
-    def _plan_for(self, ball: np.ndarray, direction: float, distance: float,
-                  step_xy: tuple[float, float] | SupportStep | None, foot: str | None,
-                  t_start: float) -> tuple[SupportStep | None, KickPlan, float]:
-        """The kick with ``foot`` (None: the one ``choose_foot`` picks) after the support foot has stepped
-        ``step_xy`` (forward, outward [m]; a ``SupportStep``: that step; None: no step), starting at plan time
-        ``t_start`` [s] (a new step's start, or the kick's), and the calibration's strongest kick [m] from there."""
-        feet = self._feet_at(0.0)
-        foot = foot or choose_foot(ball, direction, feet)
-        support = _other(foot)
-        if isinstance(step_xy, SupportStep) or step_xy is None:
-            step = step_xy
-        else:
-            shift = np.array((step_xy[0], _side(support) * step_xy[1]))
-            step = SupportStep(support, self._feet_start[support], shift, self.config.step_timing, t_start)
-        shift = np.zeros(2) if step is None else step.displacement
-        ball_offset = float(ball[0] - shift[0] - NOMINAL_SPOT_X)  # the ball as the calibration sees it
-        speed = (self.config.strike_speed if self.config.strike_speed is not None
-                 else self.calibration.strike_speed(distance, ball_offset))
-        direction -= math.radians(self._aim_deg(foot))
-        hip = self._hips_on_one_leg[foot] + np.array((*shift, 0.0))  # the hip follows the support foot
-        plan = KickPlan(foot, self._feet_start[foot], ball, direction, distance, hip, self.config.timing, speed,
-                        feet[support] + shift, t_start=t_start if step is None else step.t_done)
-        strongest = math.inf if self.calibration is None else self.calibration.max_distance(ball_offset)
-        return step, plan, strongest
-
-
-def _other(foot: str) -> str:
-    return "right" if foot == "left" else "left"
-
-
-def _side(foot: str) -> float:
-    return 1.0 if foot == "left" else -1.0
 
 
 @register_controller("wbosc-cmm", "WBOSC kick, centroidal-momentum balance, black-box interface")

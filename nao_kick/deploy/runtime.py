@@ -12,8 +12,13 @@ network); no torch, MuJoCo, Gymnasium or OpenCV (``tests/test_runtime.py`` check
 3. safety on every command: targets clipped to the joint limits and to ``MAX_TARGET_RATE`` from the last command;
 4. the cycle's time against ``budget_s``; overruns are counted.
 
-The kick's plan search runs inside the cycle for now (a re-plan when the ball is first seen or moves); moving it to
-another thread is the deployment issue's next step.
+The kick's plan search (at the ball's first sight, and when its estimate moves before the foot lifts; 7–23 ms on
+the development machine) never runs in the cycle: a ``ProcessPlanner`` runs it in a process of its own, and its plan
+takes effect ``plan_latency_cycles`` after it was asked for (``planning.py``; the cycle goes on with the previous
+plan meanwhile). ``plan_wait=True`` makes a late plan wait for its due cycle, so the commands are exactly those of
+the in-process controller with an ``InlinePlanner`` of the same latency (the parity tests); on the robot a late plan
+takes effect when it arrives (``planner.stats.late``). The first cycle of a kick builds one plan without a search
+(the waiting kick, ``KickSearch.waiting_plan``).
 """
 
 from __future__ import annotations
@@ -28,7 +33,8 @@ from pathlib import Path
 import msgpack
 import numpy as np
 
-from nao_kick.controllers.residual import ResidualConfig, ResidualKick
+from nao_kick.controllers.planning import ProcessPlanner
+from nao_kick.controllers.residual import ResidualConfig, ResidualKick, frame_size
 from nao_kick.controllers.wbosc_kick import PLAN_FEATURES
 from nao_kick.deploy.bundle import Bundle, load_bundle
 from nao_kick.deploy.lola import RECEIVE_BYTES, SOCKET_PATH, MalformedPacketError, decode, pack_command, parse_sensors
@@ -39,6 +45,8 @@ from nao_kick.robot.observation import ObservationBuilder
 from nao_kick.robot.spec import RobotSpec
 
 FALL_ANGLE = 0.8  # [rad] torso roll or pitch (LoLA's Angles) beyond which the robot is falling
+PLAN_LATENCY_CYCLES = 10  # a plan takes effect this many cycles after it was asked for (120 ms at v6: the search's
+# 7–23 ms here, several times that on the robot's Atom)
 MAX_TARGET_RATE = 60.0  # [rad/s] the most a joint target may move per second: a guard against wild commands
 # above the WBOSC's own (its wrist and hand targets chatter at up to 40 rad/s in nominal v6 kicks, seeds 5000–5005)
 PROTECTIVE_STIFFNESS = 0.25
@@ -61,11 +69,13 @@ class RuntimeStats:
 
 
 class KickRuntime:
-    """The per-cycle logic, without I/O (``serve`` adds the socket)."""
+    """The per-cycle logic, without I/O (``serve`` adds the socket). It owns a planner process: ``close()`` it (or
+    use the runtime as a context manager)."""
 
     def __init__(self, bundle: Bundle | Path | str, backend: str = "onnx", ramp_s: float = 1.0,
                  command: tuple[float, float] = (0.0, 2.0), budget_s: float | None = None,
-                 timing: str | None = None) -> None:
+                 timing: str | None = None, plan_latency_cycles: int = PLAN_LATENCY_CYCLES,
+                 plan_wait: bool = False) -> None:
         self.bundle = bundle if isinstance(bundle, Bundle) else load_bundle(bundle)
         contract = self.bundle.contract
         if timing is not None and contract["timing"]["name"] != timing:
@@ -83,14 +93,17 @@ class KickRuntime:
             raise ValueError(f"bundle {self.bundle.path}: {error}") from error
         if contract["lola_joints"] != list(LOLA_JOINTS):
             raise ValueError(f"bundle {self.bundle.path}: its joint order is not LoLA's")
-        self.kick = ResidualKick(self.spec, ResidualConfig(**contract["residual"]), self.bundle.residual(backend))
-        if self.kick.observation_size != contract["observation"]["size"]:
+        residual, policy = ResidualConfig(**contract["residual"]), self.bundle.residual(backend)
+        size = frame_size(self.spec) * residual.history
+        if size != contract["observation"]["size"]:
             raise ValueError(f"bundle {self.bundle.path}: the policy takes {contract['observation']['size']} "
-                             f"observations, this code builds {self.kick.observation_size}")
-        probe = np.asarray(self.kick.policy(np.zeros(self.kick.observation_size, np.float32)))
+                             f"observations, this code builds {size}")
+        probe = np.asarray(policy(np.zeros(size, np.float32)))
         if probe.shape != (NUM_LOLA_JOINTS,):
             raise ValueError(f"bundle {self.bundle.path}: the network answers shape {probe.shape}, not "
                              f"({NUM_LOLA_JOINTS},)")
+        self.planner = ProcessPlanner(plan_latency_cycles, block=plan_wait)  # its process starts with the kick
+        self.kick = ResidualKick(self.spec, residual, policy, self.planner)
         self.dt = self.spec.control_dt
         self.ramp_s = float(ramp_s)
         self.budget_s = budget_s if budget_s is not None else 0.5 * self.dt
@@ -108,6 +121,16 @@ class KickRuntime:
         self._episode: int | None = None
         self._kick_cycles = 0
         self._prev_action = np.zeros(NUM_LOLA_JOINTS, np.float32)
+
+    def close(self) -> None:
+        """Stop the planner process."""
+        self.planner.close()
+
+    def __enter__(self) -> KickRuntime:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     # ------------------------------------------------------------------ the cycle
     def cycle(self, raw: bytes | object) -> bytes:

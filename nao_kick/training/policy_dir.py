@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from nao_kick.controllers.planning import Planner
 from nao_kick.controllers.residual import ResidualConfig, ResidualKick
 from nao_kick.robot.spec import RobotSpec
 
@@ -123,10 +124,11 @@ def load_policy(policy_dir: str) -> LoadedPolicy:
     return LoadedPolicy(policy_dir)
 
 
-def policy_controller(policy_dir: Path | str, spec: RobotSpec) -> ResidualKick:
-    """The controller of a policy folder for the robot ``spec``: the WBOSC plus the folder's residual."""
+def policy_controller(policy_dir: Path | str, spec: RobotSpec, planner: Planner | None = None) -> ResidualKick:
+    """The controller of a policy folder for the robot ``spec``: the WBOSC (its plan search on ``planner``, None:
+    inline) plus the folder's residual."""
     policy = load_policy(str(Path(policy_dir).resolve()))
-    kick = ResidualKick(spec, policy.residual, policy)
+    kick = ResidualKick(spec, policy.residual, policy, planner)
     if kick.observation_size != policy.card["observation_size"]:
         raise ValueError(f"{policy_dir}: the policy takes {policy.card['observation_size']} observations, this "
                          f"robot spec gives {kick.observation_size} (another env layout or history)")

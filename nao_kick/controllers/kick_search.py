@@ -1,0 +1,187 @@
+"""The kick's plan search: which foot, which direction within the slack, whether the support foot steps first.
+
+``KickSearch.plan(request, pose)`` is a pure function of a ``PlanRequest`` (the ball estimate, the command, what is
+kept of the current plan) and the episode's ``StandingPose``: it builds tens of ``KickPlan`` candidates (13–45 ms
+on the development machine), so it is the one part of the WBOSC kick that does not fit a control cycle. Where it
+runs and when its result takes effect is the planner's business (``planning.py``); the search itself holds only
+the controller's configuration and kick calibration, and pickles (a planner process gets a copy).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from nao_kick.controllers.kick_calibration import KickCalibration
+from nao_kick.controllers.kick_planner import KickPlan, choose_foot
+from nao_kick.controllers.support_step import SupportStep
+from nao_kick.robot import nao_v5 as nao
+
+if TYPE_CHECKING:
+    from nao_kick.controllers.wbosc_kick import WboscConfig
+
+NOMINAL_SPOT_X = nao.KICK_SPOT[0]  # [m] the calibration's ball offsets are measured from here
+DIRECTION_SLACK_DEG = 8.0  # [deg] how far the kick may turn from the commanded direction to fit the feet
+DIRECTION_STEP_DEG = 2.0  # [deg] steps of that search
+SMALL_TURN_DEG = 4.0  # [deg] the most a kick after a support step turns from the commanded direction
+FIT_TOLERANCE = 0.004  # [m] a kick fits if its feet come this much closer than FEET_GAP at most
+STRENGTH_MARGIN = 1.1  # a kick is planned from where the calibration's strongest kick goes this much farther
+# Kicks sent inwards (towards the support foot's side) by more than MAX_INWARD_DEG [deg], or by more than
+# CRAMPED_TURN_DEG for a ball nearer than CRAMPED_BALL_X [m] (x from the nominal spot, after any support step) or
+# wider than WIDE_BALL_Y [m] outboard of the kick foot's nominal spot,
+# fold the swing leg onto its joint limits (hip roll, knee, ankle roll) and fell in a fifth of the kicks: such
+# a kick is cramped; a support step is sought (when configured), else it is sent that far inwards, no farther
+# (a command of 30° inwards then misses by 10°)
+MAX_INWARD_DEG = 20.0
+CRAMPED_BALL_X = -0.07
+CRAMPED_TURN_DEG = 12.0
+WIDE_BALL_Y = 0.02
+WAITING_START = 1.0e4  # [s] the start of a kick planned before the ball was seen (it waits: re-planned at sight)
+LOOK_SPOT = (nao.KICK_SPOT[0] - 0.03, 0.0)  # [m] where the robot looks for the ball before it has seen it
+
+
+@dataclass(frozen=True)
+class StandingPose:
+    """Where the robot stood at the episode's start (robot frame [m]), as every plan of the episode sees it."""
+
+    feet: dict[str, np.ndarray]  # sole frames' positions (xyz) per side
+    hips_on_one_leg: dict[str, np.ndarray]  # the hips (thigh frames, xyz) once the CoM is over one leg, crouched
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """What a plan search is asked: ``ball_xy`` [m] (robot frame; None: not seen yet, assumed at ``LOOK_SPOT``),
+    the command (cos, sin of the direction, distance [m]), the kick foot to keep (None: free), the support step
+    under way whose kick alone is remade (None: the step is free too), and the kick's start [s] (plan time)."""
+
+    ball_xy: np.ndarray | None
+    command: np.ndarray
+    foot: str | None = None
+    step: SupportStep | None = None
+    t_start: float = 0.0
+
+    @property
+    def ball(self) -> np.ndarray:
+        return np.array(LOOK_SPOT) if self.ball_xy is None else np.asarray(self.ball_xy, dtype=float).copy()
+
+
+class KickSearch:
+    """The plan search of a WBOSC kick configuration (``WboscConfig``) with its kick calibration (None: the
+    config needs none)."""
+
+    def __init__(self, config: WboscConfig, calibration: KickCalibration | None) -> None:
+        self.config, self.calibration = config, calibration
+
+    def plan(self, request: PlanRequest, pose: StandingPose) -> tuple[SupportStep | None, KickPlan]:
+        """The support step (or None) and the kick plan for the request.
+
+        Standing where it is, the robot turns the kick towards straight ahead (up to ``DIRECTION_SLACK_DEG``)
+        until the feet keep clear; that kick is taken if it fits (the leg reaches, the feet come no closer
+        than ``FEET_GAP − FIT_TOLERANCE``) and the calibration's strongest kick from there reaches
+        ``STRENGTH_MARGIN`` × the distance. Otherwise the support foot steps first (the first of
+        ``config.support_steps`` after which such a kick exists, turned by ``SMALL_TURN_DEG`` at most: a step
+        forward brings a far ball into the range of the strong kicks); if none helps, the kick without a
+        step. A request that keeps a step under way remakes only the kick after it.
+
+        Outward steps (room for outward kicks) were tried and left out: with the CoM over the stance foot the
+        stepping leg's ankle roll reaches its limit (−22.8°) at 2 cm, the foot lands tilted and rolls under
+        load; moving the CoM inward far enough takes the capture point out of the sole."""
+        ball, t_start, kept = request.ball, request.t_start, request.foot
+        cos_d, sin_d, distance = request.command
+        commanded, distance = math.atan2(sin_d, cos_d), float(distance)
+        sign = 1.0 if commanded < 0 else -1.0
+        turns = [math.radians(k * DIRECTION_STEP_DEG) * sign
+                 for k in range(int(DIRECTION_SLACK_DEG / DIRECTION_STEP_DEG) + 1)
+                 if k * DIRECTION_STEP_DEG <= abs(math.degrees(commanded)) + 1e-9]
+
+        def fits(step: SupportStep | None, plan: KickPlan) -> bool:
+            return (plan.in_reach and plan.clearance >= -FIT_TOLERANCE
+                    and (step is None or step.ball_clearance(ball) >= 0.0) and not cramped(step, plan))
+
+        def inward_limit(step: SupportStep | None, foot: str) -> float:
+            """The most [deg] a kick may send the ball inwards: less for a ball close to the feet or wide of them."""
+            shift = 0.0 if step is None else float(step.displacement[0])
+            close = ball[0] - shift - NOMINAL_SPOT_X < CRAMPED_BALL_X
+            wide = side_sign(foot) * ball[1] - nao.KICK_SPOT[1] > WIDE_BALL_Y
+            return CRAMPED_TURN_DEG if close or wide else MAX_INWARD_DEG
+
+        def cramped(step: SupportStep | None, plan: KickPlan) -> bool:
+            """A ball kicked steeply inwards: the swing folds the kick leg onto its joint limits."""
+            return inward_deg(plan) > inward_limit(step, plan.foot) + 1e-9
+
+        def inward_deg(plan: KickPlan) -> float:
+            """How far [deg] the ball is sent inwards of straight (towards the support foot's side)."""
+            return -side_sign(plan.foot) * (math.degrees(plan.direction) + self.aim_deg(plan.foot))
+
+        def search(displacement: tuple[float, float] | SupportStep | None, turns: list[float],
+                   foot: str | None = None) -> tuple[SupportStep | None, KickPlan, float]:
+            """The first reachable kick over the turns after the step, else the first that fits, else the
+            commanded one; and its strength [m]."""
+            candidates = [self._plan_for(pose, ball, commanded + turn, distance, displacement, foot, t_start)
+                          for turn in turns]
+            return next((c for c in candidates if c[1].reachable and fits(*c[:2])),
+                        next((c for c in candidates if fits(*c[:2])), candidates[0]))
+
+        if request.step is not None:
+            return search(request.step, turns, kept)[:2]
+        standing = search(None, turns, kept)
+        if fits(*standing[:2]) and standing[2] >= STRENGTH_MARGIN * distance:
+            return standing[:2]
+        small = [turn for turn in turns if abs(turn) <= math.radians(SMALL_TURN_DEG) + 1e-9]
+        for displacement in self.config.support_steps:
+            for foot in [kept] if kept else ["left", "right"]:
+                step, plan, strongest = search(displacement, small, foot)
+                if fits(step, plan) and strongest >= STRENGTH_MARGIN * distance:
+                    return step, plan
+        if cramped(None, standing[1]):  # no step helps: kick as far inwards as the leg can, no farther
+            foot = standing[1].foot
+            return search(None, [-side_sign(foot) * math.radians(inward_limit(None, foot)) - commanded], foot)[:2]
+        return standing[:2]
+
+    def waiting_plan(self, command: np.ndarray, pose: StandingPose) -> tuple[None, KickPlan]:
+        """One kick (no search) planned at ``LOOK_SPOT`` that waits (``WAITING_START``): what a controller whose
+        planner has a latency holds until its first plan is due (it stands and looks for the ball)."""
+        cos_d, sin_d, distance = command
+        return None, self._plan_for(pose, np.array(LOOK_SPOT), math.atan2(sin_d, cos_d), float(distance), None, None,
+                                    WAITING_START)[1]
+
+    def aim_deg(self, foot: str) -> float:
+        """The aim correction [deg] the plans of ``foot`` carry (the kick aims this much off the command)."""
+        return self.calibration.aim_offset_deg(foot) if self.config.aim_correction else 0.0
+
+    def _plan_for(self, pose: StandingPose, ball: np.ndarray, direction: float, distance: float,
+                  step_xy: tuple[float, float] | SupportStep | None, foot: str | None,
+                  t_start: float) -> tuple[SupportStep | None, KickPlan, float]:
+        """The kick with ``foot`` (None: the one ``choose_foot`` picks) after the support foot has stepped
+        ``step_xy`` (forward, outward [m]; a ``SupportStep``: that step; None: no step), starting at plan time
+        ``t_start`` [s] (a new step's start, or the kick's), and the calibration's strongest kick [m] from there."""
+        feet = {side: p[:2].copy() for side, p in pose.feet.items()}
+        foot = foot or choose_foot(ball, direction, feet)
+        support = other_foot(foot)
+        if isinstance(step_xy, SupportStep) or step_xy is None:
+            step = step_xy
+        else:
+            shift = np.array((step_xy[0], side_sign(support) * step_xy[1]))
+            step = SupportStep(support, pose.feet[support], shift, self.config.step_timing, t_start)
+        shift = np.zeros(2) if step is None else step.displacement
+        ball_offset = float(ball[0] - shift[0] - NOMINAL_SPOT_X)  # the ball as the calibration sees it
+        speed = (self.config.strike_speed if self.config.strike_speed is not None
+                 else self.calibration.strike_speed(distance, ball_offset))
+        direction -= math.radians(self.aim_deg(foot))
+        hip = pose.hips_on_one_leg[foot] + np.array((*shift, 0.0))  # the hip follows the support foot
+        plan = KickPlan(foot, pose.feet[foot], ball, direction, distance, hip, self.config.timing, speed,
+                        feet[support] + shift, t_start=t_start if step is None else step.t_done)
+        strongest = math.inf if self.calibration is None else self.calibration.max_distance(ball_offset)
+        return step, plan, strongest
+
+
+def other_foot(foot: str) -> str:
+    return "right" if foot == "left" else "left"
+
+
+def side_sign(foot: str) -> float:
+    """+1 for the left foot, −1 for the right."""
+    return 1.0 if foot == "left" else -1.0

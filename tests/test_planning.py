@@ -1,0 +1,93 @@
+"""Where and when the kick's plan search runs (``controllers/planning.py``): a fixed plan latency, the same kick
+inline and in a planner process, re-plans that come too late dropped, failures reported."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nao_kick.controllers.kick_search import WAITING_START, PlanRequest
+from nao_kick.controllers.planning import InlinePlanner, PlannerError, ProcessPlanner
+from nao_kick.controllers.wbosc_kick import WboscKickController
+from nao_kick.env.kick_env import NaoKickEnv
+
+
+def _kick(env: NaoKickEnv, controller: WboscKickController, seed: int, steps: int | None = None) -> np.ndarray:
+    """The actions of one episode (or its first ``steps``)."""
+    obs, _ = env.reset(seed=seed)
+    controller.reset(obs)
+    actions = []
+    while steps is None or len(actions) < steps:
+        actions.append(controller.act(obs))
+        obs, _, terminated, truncated, _ = env.step(actions[-1])
+        if terminated or truncated:
+            break
+    return np.array(actions)
+
+
+def test_a_planner_process_commands_the_inline_kick_of_its_latency():
+    """Moving balls make the kick re-plan; the process planner (waiting for late plans) gives the very actions of
+    the inline planner with the same latency, and both differ from planning without latency."""
+    env = NaoKickEnv(noise="nominal", ball_obs="vision_model", disturbance="moving-ball")
+    inline = WboscKickController(env.robot_spec, planner=InlinePlanner(6))
+    process = ProcessPlanner(6, block=True)
+    try:
+        in_process = WboscKickController(env.robot_spec, planner=process)
+        for seed in (5000, 5001):
+            a, b = _kick(env, inline, seed), _kick(env, in_process, seed)
+            np.testing.assert_array_equal(a, b)
+        assert process.stats.searches == inline.planner.stats.searches >= 4
+        assert len(process.stats.search_s) == process.stats.searches and min(process.stats.search_s) > 0
+    finally:
+        process.close()
+    immediate = _kick(env, WboscKickController(env.robot_spec), 5001)
+    assert immediate.shape != a.shape or not np.array_equal(immediate, a)
+
+
+def test_the_first_plan_takes_effect_latency_cycles_after_the_ball_is_seen():
+    env = NaoKickEnv(noise="none", ball_obs="oracle", randomize=False)
+    controller = WboscKickController(env.robot_spec, planner=InlinePlanner(7))
+    obs, _ = env.reset(seed=5000)
+    controller.reset(obs)  # the oracle ball is seen at once: asked for in cycle 0
+    assert controller.plan.t_start == WAITING_START and controller.planner.pending
+    starts = []
+    for _ in range(9):
+        obs, *_ = env.step(controller.act(obs))
+        starts.append(controller.plan.t_start)
+    dt = env.robot_spec.control_dt
+    assert starts[:7] == [WAITING_START] * 7 and starts[7] == pytest.approx(7 * dt) and starts[8] == starts[7]
+
+
+def test_a_replan_due_after_the_foot_has_lifted_is_dropped():
+    """With a latency of 1 s the moved ball's re-plan comes after the lift: the kick goes on as first planned."""
+    env = NaoKickEnv(noise="none", ball_obs="oracle", randomize=False, disturbance="moving-ball")
+    controller = WboscKickController(env.robot_spec, planner=InlinePlanner(100))
+    obs, _ = env.reset(seed=5002)
+    controller.reset(obs)
+    plans = []
+    for _ in range(220):  # 2.2 s: the lift is due at 1.8 s, the re-plan asked for after 1 s at 2 s
+        obs, *_ = env.step(controller.act(obs))
+        plans.append(controller.plan)
+    first = plans[100]
+    assert plans[99].t_start == WAITING_START and first.t_start == pytest.approx(1.0)
+    assert all(plan is first for plan in plans[100:])
+    assert controller.planner.stats.searches == 2  # the first plan, and the re-plan it dropped
+    ball = obs[slice(*env.robot_spec.observation_layout["ball_position"])]
+    assert np.hypot(*(ball - first.ball_xy)) > 0.02  # the ball did move away from where the kick aims
+
+
+def test_a_failing_search_is_reported_and_the_controller_side_keeps_going():
+    planner = ProcessPlanner(1, block=True)
+    env = NaoKickEnv(noise="none", ball_obs="oracle", randomize=False)
+    controller = WboscKickController(env.robot_spec)
+    try:
+        planner.start(controller.search)  # no pose sent: the search fails in the planner process
+        planner.submit(PlanRequest(np.array((0.25, 0.05)), np.array((1.0, 0.0, 2.0))), 0)
+        assert planner.take(0) is None  # not due yet
+        with pytest.raises(PlannerError, match="search failed"):
+            planner.take(1)
+        assert not planner.pending
+    finally:
+        planner.close()
+    with pytest.raises(ValueError, match="latency"):
+        ProcessPlanner(0)
