@@ -66,6 +66,7 @@ bench: $(STAMP)
 	$(VENV)/bin/nao-kick bench interfaces --json out/bench_interfaces.json
 	$(VENV)/bin/nao-kick bench wbosc --json out/bench_wbosc.json
 	$(VENV)/bin/nao-kick bench runtime --json out/bench_runtime.json
+	$(VENV)/bin/nao-kick bench kick-range --json out/bench_kick_range.json
 
 model: $(STAMP)
 	$(VENV)/bin/nao-kick model

@@ -43,12 +43,14 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     controller = policy_entry(args.policy) if args.policy else args.controller
     config = EvalConfig(controller=controller, episodes=args.episodes, seed=args.seed, noise=args.noise,
-                        ball_obs=args.ball_obs, timing=args.timing, randomize=args.randomize, workers=args.workers)
+                        ball_obs=args.ball_obs, timing=args.timing, randomize=args.randomize, workers=args.workers,
+                        plan_latency=args.plan_latency)
     result = evaluate(config, progress=not args.quiet)
     agg = result.aggregate
     print(f"controller={config.controller} episodes={agg['episodes']} seeds={config.seed}…"
           f"{config.seed + config.episodes - 1} noise={config.noise} ball_obs={config.ball_obs} "
           f"timing={config.timing} randomize={config.randomize} backend={result.backend}"
+          f"{f' plan_latency={config.plan_latency}' if config.plan_latency else ''}"
           f"{'' if result.complete else ' (interrupted)'}")
     for key, value in agg.items():
         print(f"  {key:34s} {_format(value)}")
@@ -207,6 +209,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         for backend, row in out["residual_network"].items():
             print(f"residual network ({backend:5s})  median {row['median_ms']:.3f} ms  p99 {row['p99_ms']:.3f} ms")
         print(f"period {out['period_ms']:.1f} ms, budget {out['budget_ms']:.1f} ms, overruns {out['overruns']}")
+    elif args.name == "kick-range":
+        from nao_kick.bench.kick_range import run
+
+        out = run(timing=args.timing)
+        print("strike  offset   foot   ball  ball/foot  peak |q̇|/ω₀ hip knee ankle  saturated  travel  fell")
+        for row in out["rows"]:
+            share = row["peak_joint_speed_share"].values()
+            print(f"{row['strike_speed_mps']:4.1f}   {row['ball_offset_m']:+.2f}  {row['foot_speed_mps']:5.2f}  "
+                  f"{row['ball_speed_mps']:5.2f}   {row['ball_to_foot']:5.2f}      "
+                  + "  ".join(f"{s:4.2f}" for s in share)
+                  + f"       {row['saturated_share']:5.0%}    {row['ball_travel_m']:5.2f}  {row['fell']}")
     elif args.name == "push":
         from nao_kick.bench.push import run
 
@@ -345,6 +358,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--randomize", action=argparse.BooleanOptionalAction, default=True,
                     help="randomize the robot (default; --no-randomize: the nominal robot, the controllers' model)")
     ev.add_argument("--workers", type=int, default=1, help="parallel processes")
+    ev.add_argument("--plan-latency", type=int, default=0,
+                    help="cycles from asking for a kick plan to its taking effect (0: at once; nao-kick run: 10)")
     ev.add_argument("--json", type=Path, default=None, help="write per-episode rows and the aggregate here")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     ev.set_defaults(func=_cmd_eval)
@@ -403,13 +418,14 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(func=_cmd_report)
 
     be = sub.add_parser("bench", help="run a benchmark (prints figures, optional JSON)")
-    be.add_argument("name", choices=("env", "timestep", "vision", "wbosc", "interfaces", "push", "runtime"))
+    be.add_argument("name", choices=("env", "timestep", "vision", "wbosc", "interfaces", "push", "runtime",
+                                     "kick-range"))
     be.add_argument("--bundle", type=Path, default=None, help="runtime: a bundle (default: an untrained v6 one)")
     be.add_argument("--trials", type=int, default=10, help="push: trials per speed and controller")
     be.add_argument("--balance", default="cmm", help="push: balance controller, cmm | cp")
     be.add_argument("--steps", type=int, default=250, help="env: control steps per round")
     be.add_argument("--repeats", type=int, default=20, help="env: rounds, env and physics alternating (best of each)")
-    be.add_argument("--timing", default="v5", help="env: timing preset")
+    be.add_argument("--timing", default="v5", help="env, kick-range: timing preset")
     be.add_argument("--ball-obs", default="oracle", help="env: ball observation mode")
     be.add_argument("--samples", type=int, default=400, help="vision: frames measured")
     be.add_argument("--noise", default="nominal", help="vision, push: sensor noise level")

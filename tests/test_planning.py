@@ -91,3 +91,17 @@ def test_a_failing_search_is_reported_and_the_controller_side_keeps_going():
         planner.close()
     with pytest.raises(ValueError, match="latency"):
         ProcessPlanner(0)
+
+
+def test_an_evaluation_with_a_plan_latency_plans_as_the_runtime_does():
+    from nao_kick.eval.runner import EvalConfig, play, run_episode
+
+    config = EvalConfig(controller="wbosc-cmm", noise="none", ball_obs="oracle", randomize=False, plan_latency=10)
+    env = config.make_env()
+    by_hand = play(env, WboscKickController(env.robot_spec, planner=InlinePlanner(10)), 5003)
+    assert run_episode(config, 5003, env) == by_hand
+    assert run_episode(EvalConfig(**{**config.__dict__, "plan_latency": 0}), 5003, env) != by_hand
+    with pytest.raises(ValueError, match="no plan search"):
+        EvalConfig(controller="stand", plan_latency=10).make_controller(env.robot_spec)
+    with pytest.raises(ValueError, match="plan_latency"):
+        EvalConfig(plan_latency=-1)

@@ -68,6 +68,10 @@ class ResidualKick:
         """The WBOSC's backend ("compiled" | "python")."""
         return self.base.backend
 
+    def use_planner(self, planner: Planner) -> None:
+        """Run the WBOSC's plan search on ``planner`` (``WboscKickController.use_planner``)."""
+        self.base.use_planner(planner)
+
     def reset(self, obs: np.ndarray) -> None:
         """A new episode from its first observation (then ``observe`` or ``act`` it, as every later one)."""
         self.base.reset(obs)

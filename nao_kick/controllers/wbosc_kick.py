@@ -233,6 +233,12 @@ class WboscKickController:
                 "stiffness_actions": 0 if self._stiffness_action is None else len(self._stiffness_action)}
 
     # ------------------------------------------------------------------ API
+    def use_planner(self, planner: Planner) -> None:
+        """Run the plan search on ``planner`` from the next reset on (the one before is closed)."""
+        self.planner.close()
+        self.planner = planner
+        planner.start(self.search)
+
     def reset(self, obs: np.ndarray) -> None:
         """A new episode from its first observation (the kick command and the ball estimate are in it)."""
         o = self._parse(obs)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from nao_kick.controllers.planning import InlinePlanner
 from nao_kick.controllers.registry import Controller
 from nao_kick.env.kick_env import NaoKickEnv
 from nao_kick.env.kick_metrics import METRIC_KEYS
@@ -25,6 +26,7 @@ from nao_kick.eval.entries import entry_factory, entry_hashes
 from nao_kick.eval.metrics import aggregate
 from nao_kick.eval.provenance import provenance
 from nao_kick.jsonio import write_json_atomic
+from nao_kick.robot.spec import RobotSpec
 
 TASK_KEYS = ("seed", "foot", "ball_x_m", "ball_y_m", "target_direction_deg", "target_distance_m")
 EPISODE_KEYS = (*TASK_KEYS, *METRIC_KEYS, "steps", "duration_s", "return", "physics_error")
@@ -42,15 +44,27 @@ class EvalConfig:
     timing: str = "v5"
     randomize: bool = True
     workers: int = 1
+    plan_latency: int = 0  # [cycles] from asking for a kick plan to its taking effect (the robot runtime's: 10)
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
             raise ValueError(f"episodes must be ≥ 1, got {self.episodes}")
         if self.workers < 1:
             raise ValueError(f"workers must be ≥ 1, got {self.workers}")
+        if self.plan_latency < 0:
+            raise ValueError(f"plan_latency must be ≥ 0 cycles, got {self.plan_latency}")
 
     def make_env(self) -> NaoKickEnv:
         return NaoKickEnv(timing=self.timing, noise=self.noise, ball_obs=self.ball_obs, randomize=self.randomize)
+
+    def make_controller(self, spec: RobotSpec) -> Controller:
+        """The entry's controller, its plan search on an ``InlinePlanner`` of ``plan_latency`` (where not 0)."""
+        controller = entry_factory(self.controller)(spec)
+        if self.plan_latency:
+            if not hasattr(controller, "use_planner"):
+                raise ValueError(f"{self.controller!r} has no plan search: plan_latency does not apply to it")
+            controller.use_planner(InlinePlanner(self.plan_latency))
+        return controller
 
 
 @dataclass
@@ -110,7 +124,7 @@ def run_episode(config: EvalConfig, seed: int, env: NaoKickEnv | None = None) ->
     own_env = env is None
     env = env or config.make_env()
     try:
-        return play(env, entry_factory(config.controller)(env.robot_spec), seed)
+        return play(env, config.make_controller(env.robot_spec), seed)
     finally:
         if own_env:
             env.close()
@@ -135,7 +149,7 @@ def describe(config: EvalConfig) -> tuple[dict, str | None]:
     start: a bad argument fails at once)."""
     env = config.make_env()
     try:
-        controller = entry_factory(config.controller)(env.robot_spec)
+        controller = config.make_controller(env.robot_spec)
         return env.config(), getattr(controller, "backend", None)
     finally:
         env.close()
