@@ -108,9 +108,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
     record = json.loads((run_dir / "run.json").read_text())
     last = record["segments"][-1]
     print(f"{record['algo']} on {record['env_id']}, seed {record['seed']}: {record['timesteps']} steps, "
-          f"{last['wall_time_s']:.0f} s, {last['env_steps_per_s']:.0f} env steps/s including updates")
+          f"{last['wall_time_s']:.0f} s, {last['env_steps_per_s']:.0f} env steps/s including updates"
+          + (" (interrupted: saved; continue with --resume)" if last.get("interrupted") else ""))
     print(f"run folder: {run_dir}")
-    return 0
+    return 130 if last.get("interrupted") else 0
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
@@ -395,8 +396,8 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--direction-deg", type=float, default=0.0, help="the kick command without KickCommand packets")
     ru.add_argument("--distance", type=float, default=2.0, help="[m] the kick command without KickCommand packets")
     ru.add_argument("--plan-latency", type=int, default=None,
-                    help="cycles from asking for a kick plan to its taking effect (the search runs in a process of "
-                         "its own; default: deploy.runtime.PLAN_LATENCY_CYCLES, 10)")
+                    help="cycles (≥ 1) from asking for a kick plan to its taking effect (the search runs in a "
+                         "process of its own; default: deploy.runtime.PLAN_LATENCY_CYCLES, 10)")
     ru.add_argument("--plan-wait", action="store_true",
                     help="a late plan waits for its due cycle (the in-process controller's commands, exactly)")
     ru.set_defaults(func=_cmd_run)

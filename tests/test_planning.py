@@ -32,9 +32,9 @@ def test_a_planner_process_commands_the_inline_kick_of_its_latency():
     inline = WboscKickController(env.robot_spec, planner=InlinePlanner(6))
     process = ProcessPlanner(6, block=True)
     try:
-        in_process = WboscKickController(env.robot_spec, planner=process)
+        beside = WboscKickController(env.robot_spec, planner=process)  # its search in the planner process
         for seed in (5000, 5001):
-            a, b = _kick(env, inline, seed), _kick(env, in_process, seed)
+            a, b = _kick(env, inline, seed), _kick(env, beside, seed)
             np.testing.assert_array_equal(a, b)
         assert process.stats.searches == inline.planner.stats.searches >= 4
         assert len(process.stats.search_s) == process.stats.searches and min(process.stats.search_s) > 0
@@ -76,21 +76,49 @@ def test_a_replan_due_after_the_foot_has_lifted_is_dropped():
     assert np.hypot(*(ball - first.ball_xy)) > 0.02  # the ball did move away from where the kick aims
 
 
-def test_a_failing_search_is_reported_and_the_controller_side_keeps_going():
+def test_a_failing_search_is_reported_and_a_stale_answer_dropped():
     planner = ProcessPlanner(1, block=True)
     env = NaoKickEnv(noise="none", ball_obs="oracle", randomize=False)
     controller = WboscKickController(env.robot_spec)
+    obs, _ = env.reset(seed=5000)
+    controller.reset(obs)
+    request = PlanRequest(np.array((0.25, 0.05)), np.array((1.0, 0.0, 2.0)))
     try:
         planner.start(controller.search)  # no pose sent: the search fails in the planner process
-        planner.submit(PlanRequest(np.array((0.25, 0.05)), np.array((1.0, 0.0, 2.0))), 0)
+        planner.submit(request, 0)
         assert planner.take(0) is None  # not due yet
         with pytest.raises(PlannerError, match="search failed"):
             planner.take(1)
         assert not planner.pending
+        planner.reset(controller.pose)
+        planner.submit(PlanRequest(np.array((0.22, -0.06)), np.array((1.0, 0.0, 2.0))), 0)
+        planner.reset(controller.pose)  # drops the request in flight: its answer is not taken
+        planner.submit(request, 5)
+        taken, (_, plan) = planner.take(6)
+        assert taken is request and planner.stats.searches == 1
+        np.testing.assert_array_equal(plan.ball_xy, request.ball_xy)  # the answer to this request, not the stale one
     finally:
         planner.close()
     with pytest.raises(ValueError, match="latency"):
         ProcessPlanner(0)
+
+
+def test_a_controller_whose_planner_process_dies_keeps_commanding():
+    env = NaoKickEnv(noise="none", ball_obs="oracle", randomize=False)
+    planner = ProcessPlanner(3, block=True)
+    controller = WboscKickController(env.robot_spec, planner=planner)
+    try:
+        obs, _ = env.reset(seed=5000)
+        controller.reset(obs)  # the first sight's search is in flight
+        planner._process.kill()
+        planner._process.wait()
+        for _ in range(10):
+            action = controller.act(obs)
+            assert np.isfinite(action).all()
+            obs, *_ = env.step(action)
+        assert controller.planner_errors >= 2 and controller.plan.t_start == WAITING_START  # it stands and asks
+    finally:
+        planner.close()
 
 
 def test_an_evaluation_with_a_plan_latency_plans_as_the_runtime_does():

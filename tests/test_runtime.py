@@ -140,6 +140,15 @@ def test_fuzzed_packets_never_crash_the_runtime_nor_leave_the_limits(bundle, dat
 _FUZZ_RUNTIME: dict = {}
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _close_fuzz_runtimes():
+    """The fuzz tests' runtimes (and their planner processes) end with the module."""
+    yield
+    for runtime in _FUZZ_RUNTIME.values():
+        runtime.close()
+    _FUZZ_RUNTIME.clear()
+
+
 def _fuzz_runtime(name: str, bundle_dir) -> KickRuntime:
     """One runtime per fuzz test, kept across its examples (the state a long run builds up is part of the test)."""
     if name not in _FUZZ_RUNTIME:

@@ -43,6 +43,29 @@ def test_a_smoke_run_keeps_the_base_while_the_critic_warms_up_and_resumes(tmp_pa
     assert [(s["from_steps"], s["to_steps"]) for s in segments] == [(0, 4096), (2048, 4096)]
 
 
+def test_an_interrupted_run_keeps_what_it_learnt_and_resumes_from_there(tmp_path):
+    text = config_path("ppo").read_text()
+    assert "  callback:\n" in text
+    config = tmp_path / "ppo_interrupted.yml"
+    config.write_text(text.replace("  callback:\n", "  callback:\n    - training_interrupt.InterruptAt:\n"
+                                                    "        steps: 1500\n", 1))
+    run = train(config, seed=4, timesteps=4096, out=tmp_path, eval_freq=10**6, eval_episodes=1,
+                checkpoint_freq=10**6, progress=False)
+    segment = json.loads((run / "run.json").read_text())["segments"][-1]
+    assert segment["interrupted"] and 1500 <= segment["to_steps"] < 4096
+    steps = segment["to_steps"]
+    assert (run / "checkpoints" / f"model_{steps}_steps.zip").exists()
+    assert (run / "checkpoints" / f"model_vecnormalize_{steps}_steps.pkl").exists() and (run / "policy").exists()
+    saved = (run / "config.yml").read_text()
+    assert "training_interrupt.InterruptAt" in saved
+    (run / "config.yml").write_text("\n".join(line for line in saved.splitlines()
+                                              if "InterruptAt" not in line and "steps: 1500" not in line) + "\n")
+    train(resume=run, timesteps=steps + 512, progress=False, eval_freq=10**6, eval_episodes=1, checkpoint_freq=10**6)
+    segments = json.loads((run / "run.json").read_text())["segments"]
+    assert segments[-1]["from_steps"] == steps and segments[-1]["to_steps"] > steps
+    assert not segments[-1]["interrupted"]
+
+
 def test_configs_are_found_by_name_and_bad_ones_refused(tmp_path):
     assert load_config("ppo")[:2] == ("ppo", "NaoKickResidual-v1")
     assert load_config("sac")[:2] == ("sac", "NaoKickResidual-v1")

@@ -4,12 +4,13 @@ Straight kicks with the left foot from its nominal spot (± ``ball_offsets_x``),
 ``WboscConfig(strike_speed=v)`` over ``speeds`` (the calibration's grid reaches 2 m/s), on the ideal robot (noise
 none, the oracle ball, not randomized: the limits even there). Each kick records, from the simulation:
 
-- ``foot_speed_mps``: the kick sole's horizontal speed at the last control cycle before the first ball contact
-  (the planned strike speed is what the foot was asked for);
+- ``foot_speed_mps``: the kick sole frame's peak horizontal speed over the control cycles of the swing and strike
+  before the first ball contact (sampled at the cycles' ends, so a little low; the planned strike speed is what the
+  foot was asked for);
 - ``ball_speed_mps`` and their ratio (contact: restitution and the effective mass behind the foot);
 - the kick leg's pitch joints (hip, knee, ankle) during the swing and strike: the peak joint speed as a share of
   the motor's no-load speed ω₀, and the share of those cycles in which a joint's torque sat on the torque–speed
-  envelope (``servo.torque_envelope``, within 2 %);
+  envelope (``servo.torque_envelope``, within 2 %, at the cycle's last physics step);
 - the rest distance (simulated to the end) and whether the robot fell.
 
 The numbers say which limit binds: a foot slower than asked at no saturation is the controller's tracking; at
@@ -51,13 +52,12 @@ def _kick(speed: float, offset: float, seed: int, timing: str) -> dict:
     all_dofs = [int(model.jnt_dofadr[model.joint(n).id]) for n in LOLA_JOINTS]
     time_index = env.robot_spec.observation_layout["time"][0]
     velocity = np.zeros(6)
-    foot_speed, peak, saturated, swing_cycles = math.nan, np.zeros(3), 0, 0
-    last_speed = 0.0
+    foot_speed, peak, saturated, swing_cycles = 0.0, np.zeros(3), 0, 0
     while True:
         obs, _, terminated, truncated, info = env.step(controller.act(obs))
         plan = controller.plan
         tau = float(obs[time_index]) - controller.plan_delay
-        if plan.t_retracted <= tau < plan.t_through + 0.05:
+        if plan.t_retracted <= tau < plan.t_through:  # the swing and the strike
             qd = data.qvel[dofs]
             peak = np.maximum(peak, np.abs(qd) / omega0)
             lo, hi = torque_envelope(data.qvel[all_dofs])
@@ -65,10 +65,9 @@ def _kick(speed: float, offset: float, seed: int, timing: str) -> dict:
             bound = np.where(force >= 0, hi[joints], lo[joints])
             saturated += bool(np.any(np.abs(force) >= SATURATED * np.abs(bound)))
             swing_cycles += 1
-        if info["ball_contacts"] and math.isnan(foot_speed):
-            foot_speed = last_speed
-        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site, velocity, 0)  # world frame
-        last_speed = float(np.hypot(velocity[3], velocity[4]))
+            if not info["ball_contacts"]:
+                mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site, velocity, 0)  # world frame
+                foot_speed = max(foot_speed, float(np.hypot(velocity[3], velocity[4])))
         if terminated or truncated:
             break
     env.close()

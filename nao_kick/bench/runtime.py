@@ -52,22 +52,25 @@ def run(bundle: Path | str | None = None, episodes: int = 3, seed: int = 5000) -
             return z
 
         runtime.kick.observe = recording
-        for i in range(episodes):
-            obs, _ = env.reset(seed=seed + i)
-            first.append(True)
-            while True:
-                in_flight = runtime.planner.pending
-                out = msgpack.unpackb(runtime.cycle(sensor_packet(env, obs, i)))
-                planning.append(in_flight or runtime.planner.pending)
-                first.append(False)
-                env.set_stiffness(np.array(out["Stiffness"]))
-                obs, _, terminated, truncated, _ = env.step(targets_to_action(np.array(out["Position"])))
-                if terminated or truncated:
-                    break
-        env.close()
-        runtime.close()
+        try:
+            for i in range(episodes):
+                obs, _ = env.reset(seed=seed + i)
+                is_first = True
+                while True:
+                    in_flight = runtime.planner.pending
+                    out = msgpack.unpackb(runtime.cycle(sensor_packet(env, obs, i)))
+                    planning.append(in_flight or runtime.planner.pending)
+                    first.append(is_first)
+                    is_first = False
+                    env.set_stiffness(np.array(out["Stiffness"]))
+                    obs, _, terminated, truncated, _ = env.step(targets_to_action(np.array(out["Position"])))
+                    if terminated or truncated:
+                        break
+        finally:
+            env.close()
+            runtime.close()
         ms = np.array(runtime.stats.cycle_s)[-len(planning):] * 1e3
-        flags, first = np.array(planning), np.array(first[:len(planning)])
+        flags, first = np.array(planning), np.array(first)
         planner = runtime.planner.stats
         z = np.array(residual_obs[:500], np.float32)
         network = {}

@@ -1,7 +1,7 @@
 """The kick's plan search: which foot, which direction within the slack, whether the support foot steps first.
 
 ``KickSearch.plan(request, pose)`` is a pure function of a ``PlanRequest`` (the ball estimate, the command, what is
-kept of the current plan) and the episode's ``StandingPose``: it builds tens of ``KickPlan`` candidates (13–45 ms
+kept of the current plan) and the episode's ``StandingPose``: it builds tens of ``KickPlan`` candidates (7–45 ms
 on the development machine), so it is the one part of the WBOSC kick that does not fit a control cycle. Where it
 runs and when its result takes effect is the planner's business (``planning.py``); the search itself holds only
 the controller's configuration and kick calibration, and pickles (a planner process gets a copy).
@@ -43,7 +43,7 @@ WAITING_START = 1.0e4  # [s] the start of a kick planned before the ball was see
 LOOK_SPOT = (nao.KICK_SPOT[0] - 0.03, 0.0)  # [m] where the robot looks for the ball before it has seen it
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class StandingPose:
     """Where the robot stood at the episode's start (robot frame [m]), as every plan of the episode sees it."""
 
@@ -51,7 +51,7 @@ class StandingPose:
     hips_on_one_leg: dict[str, np.ndarray]  # the hips (thigh frames, xyz) once the CoM is over one leg, crouched
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PlanRequest:
     """What a plan search is asked: ``ball_xy`` [m] (robot frame; None: not seen yet, assumed at ``LOOK_SPOT``),
     the command (cos, sin of the direction, distance [m]), the kick foot to keep (None: free), the support step

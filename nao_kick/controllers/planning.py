@@ -7,8 +7,9 @@ is the same wherever the search runs:
   takes effect in the cycle that asked for it).
 - ``ProcessPlanner`` searches in a process of its own (the robot's runtime: the search never runs in the control
   cycle, and a second process is not held up by Python's GIL). The process is ``python -m
-  nao_kick.controllers.planning`` on one end of a socket pair (``multiprocessing.connection``): it imports only
-  the planning modules, never the caller's main script. ``block=True`` waits at the due cycle for a late
+  nao_kick.controllers.planning`` on one end of a socket pair (``multiprocessing.connection``): it imports the
+  controllers' modules (numpy, Pinocchio: unpickling the search's ``WboscConfig``), never the caller's main script
+  nor the simulator. ``block=True`` waits at the due cycle for a late
   result (the same commands as ``InlinePlanner`` of that latency: the parity tests); ``block=False`` (the robot)
   never waits: a late result takes effect in the first cycle after it arrived, counted in ``late``.
 
@@ -22,6 +23,7 @@ import subprocess
 import sys
 import time
 import traceback
+from collections import deque
 from dataclasses import dataclass, field
 from multiprocessing import Pipe
 from multiprocessing.connection import Connection
@@ -39,7 +41,7 @@ class PlannerStats:
     searches: int = 0  # results taken
     late: int = 0  # results taken after their due cycle (ProcessPlanner, block=False)
     waited_s: float = 0.0  # [s] time the control thread waited for results (ProcessPlanner, block=True)
-    search_s: list[float] = field(default_factory=list)  # [s] each search's own time, where it ran
+    search_s: deque = field(default_factory=lambda: deque(maxlen=10_000))  # [s] the latest searches' own times
 
 
 class Planner(Protocol):
@@ -131,40 +133,46 @@ def _serve(connection: Connection) -> None:
         start = time.perf_counter()
         try:
             result = search.plan(payload, pose)
-        except Exception:  # reported to the control side, which keeps its plan
+        except Exception:  # reported to the control side (PlannerError), whose controller keeps its plan
             connection.send((number, None, traceback.format_exc()))
             continue
         connection.send((number, result, time.perf_counter() - start))
 
 
 class ProcessPlanner:
-    """The search in a process of its own (no state shared with the caller but what it is sent)."""
+    """The search in a process of its own (no state shared with the caller but what it is sent). The process runs
+    in its own session (a Ctrl-C at the terminal reaches the caller only, which closes it) and exits when the
+    caller's end of the socket closes."""
 
-    def __init__(self, latency_cycles: int, block: bool = False, start_timeout_s: float = 60.0) -> None:
+    def __init__(self, latency_cycles: int, block: bool = False, start_timeout_s: float = 60.0,
+                 give_up_cycles: int = 100) -> None:
         """``start_timeout_s`` [s]: how long ``start`` waits for the process to be ready (and a blocking ``take``
-        for an answer)."""
+        for an answer); ``give_up_cycles``: without ``block``, how many cycles past its due cycle a search may be
+        late before ``take`` gives it up (``PlannerError``; the caller may ask again)."""
         if latency_cycles < 1:
             raise ValueError(f"a planner process needs a latency of ≥ 1 cycle, got {latency_cycles}")
         self.latency_cycles, self.block, self.stats = int(latency_cycles), block, PlannerStats()
-        self._start_timeout_s = start_timeout_s
-        self._process = None
-        self._connection = None
+        self._start_timeout_s, self._give_up_cycles = start_timeout_s, give_up_cycles
+        self._process: subprocess.Popen | None = None
+        self._connection: Connection | None = None
         self._number = 0  # the id of the last request sent (replies to older ones are dropped)
         self._pending: tuple[int, int, PlanRequest] | None = None  # (due cycle, id, request)
 
     def start(self, search: KickSearch) -> None:
         self._connection, child = Pipe()
         self._process = subprocess.Popen([sys.executable, "-m", __name__, str(child.fileno())],
-                                         pass_fds=[child.fileno()])
+                                         pass_fds=[child.fileno()], start_new_session=True)
         child.close()
-        self._connection.send(search)
         try:
+            self._connection.send(search)
             ready = self._connection.poll(self._start_timeout_s) and self._connection.recv() == "ready"
-        except EOFError:
+        except (EOFError, OSError):
             ready = False
         if not ready:
+            code = self._process.poll()
             self.close()
-            raise PlannerError(f"the planner process did not start in {self._start_timeout_s} s")
+            raise PlannerError("the planner process did not start: " + (
+                f"it exited with code {code}" if code is not None else f"no answer in {self._start_timeout_s} s"))
 
     def reset(self, pose: StandingPose) -> None:
         self._pending = None
@@ -184,14 +192,22 @@ class ProcessPlanner:
             return None
         due, number, request = self._pending
         start = time.perf_counter()
-        while True:
-            if not (self.block or self._connection.poll()):
-                return None  # not there yet: the current plan goes on
-            if not self._connection.poll(self._start_timeout_s):
-                raise PlannerError(f"the planner process has not answered in {self._start_timeout_s} s")
-            answer, result, extra = self._connection.recv()
-            if answer == number:
-                break  # (older answers belong to a dropped request)
+        try:
+            while True:
+                if not (self.block or self._connection.poll()):
+                    if cycle - due > self._give_up_cycles:
+                        self._pending = None
+                        raise PlannerError(f"the plan search is {cycle - due} cycles late: given up")
+                    return None  # not there yet: the current plan goes on
+                if not self._connection.poll(self._start_timeout_s):
+                    self._pending = None
+                    raise PlannerError(f"the planner process has not answered in {self._start_timeout_s} s")
+                answer, result, extra = self._connection.recv()
+                if answer == number:
+                    break  # (older answers belong to a dropped request)
+        except (EOFError, OSError) as error:  # the process has gone
+            self._pending = None
+            raise PlannerError(f"the planner process has died ({self._exit_code()})") from error
         self.stats.waited_s += time.perf_counter() - start
         self._pending = None
         if result is None:
@@ -201,16 +217,23 @@ class ProcessPlanner:
         self.stats.search_s.append(extra)
         return request, result
 
-    def _send(self, message) -> None:
+    def _exit_code(self) -> str:
+        code = None if self._process is None else self._process.poll()
+        return "still running" if code is None else f"exit code {code}"
+
+    def _send(self, message: object) -> None:
         if self._process is None:
             raise RuntimeError("the planner process is not started (start it first)")
         if self._process.poll() is not None:
-            raise PlannerError(f"the planner process has died (exit code {self._process.returncode})")
-        self._connection.send(message)
+            raise PlannerError(f"the planner process has died ({self._exit_code()})")
+        try:
+            self._connection.send(message)
+        except OSError as error:
+            raise PlannerError(f"the planner process has died ({self._exit_code()})") from error
 
     def close(self) -> None:
         if self._process is not None:
-            with contextlib.suppress(BrokenPipeError, OSError):  # it has gone already
+            with contextlib.suppress(OSError):  # it has gone already
                 self._connection.send(None)
             try:
                 self._process.wait(timeout=5.0)

@@ -37,7 +37,7 @@ from nao_kick.controllers.kick_search import (
     other_foot,
     side_sign,
 )
-from nao_kick.controllers.planning import InlinePlanner, Planner
+from nao_kick.controllers.planning import InlinePlanner, Planner, PlannerError
 from nao_kick.controllers.registry import register_controller
 from nao_kick.controllers.support_step import StepTiming, SupportStep
 from nao_kick.controllers.tasks import FrameTask, OrientationTask, PostureTask, Task
@@ -234,10 +234,18 @@ class WboscKickController:
 
     # ------------------------------------------------------------------ API
     def use_planner(self, planner: Planner) -> None:
-        """Run the plan search on ``planner`` from the next reset on (the one before is closed)."""
+        """Run the plan search on ``planner`` from now on (the one before is closed; a search it had in flight is
+        lost, and asked for again where still needed)."""
         self.planner.close()
         self.planner = planner
         planner.start(self.search)
+        if hasattr(self, "pose"):  # in an episode
+            planner.reset(self.pose)
+
+    @property
+    def planner_errors(self) -> int:
+        """Plan searches of this episode that failed (``PlannerError``: the kick went on with its plan)."""
+        return self._planner_errors
 
     def reset(self, obs: np.ndarray) -> None:
         """A new episode from its first observation (the kick command and the ball estimate are in it)."""
@@ -262,6 +270,7 @@ class WboscKickController:
         self._waiting_since: float | None = None  # [s] since when a late foot is awaited
         self._ball_seen = bool(o["ball_visible"][0] > 0)
         self._cycle = 0  # control cycles since the reset (the planner's clock)
+        self._planner_errors = 0
         latency = self.planner.latency_cycles
         if latency == 0:  # the first plan now (waiting for the ball's first sight if it is not seen)
             self._submit(o, t_start=0.0 if self._ball_seen else WAITING_START)
@@ -353,12 +362,24 @@ class WboscKickController:
     def _submit(self, o: dict[str, np.ndarray], foot: str | None = None, step: SupportStep | None = None,
                 t_start: float = 0.0) -> None:
         ball = o["ball_position"].copy() if o["ball_visible"][0] > 0 else None
-        self.planner.submit(PlanRequest(ball, o["command"].copy(), foot, step, t_start), self._cycle)
+        try:
+            self.planner.submit(PlanRequest(ball, o["command"].copy(), foot, step, t_start), self._cycle)
+        except PlannerError:  # (a planner process that has died) the kick goes on with its plan
+            self._planner_failed()
+
+    def _planner_failed(self) -> None:
+        self._planner_errors += 1
+        if self.plan.t_start >= WAITING_START:  # the first sight's plan never came: asked for again as such
+            self._ball_seen = False
 
     def _take_plan(self, t: float) -> None:
         """The planner's result, if it is due this cycle; a re-plan is dropped if the foot it would have changed
         has lifted meanwhile (only a planner with latency keeps it waiting that long)."""
-        taken = self.planner.take(self._cycle)
+        try:
+            taken = self.planner.take(self._cycle)
+        except PlannerError:  # the search failed or was given up: the kick goes on with its plan (and may ask again)
+            self._planner_failed()
+            return
         if taken is None:
             return
         request, (step, plan) = taken

@@ -12,7 +12,7 @@ network); no torch, MuJoCo, Gymnasium or OpenCV (``tests/test_runtime.py`` check
 3. safety on every command: targets clipped to the joint limits and to ``MAX_TARGET_RATE`` from the last command;
 4. the cycle's time against ``budget_s``; overruns are counted.
 
-The kick's plan search (at the ball's first sight, and when its estimate moves before the foot lifts; 7–23 ms on
+The kick's plan search (at the ball's first sight, and when its estimate moves before the foot lifts; 7–45 ms on
 the development machine) never runs in the cycle: a ``ProcessPlanner`` runs it in a process of its own, and its plan
 takes effect ``plan_latency_cycles`` after it was asked for (``planning.py``; the cycle goes on with the previous
 plan meanwhile). ``plan_wait=True`` makes a late plan wait for its due cycle, so the commands are exactly those of
@@ -46,7 +46,7 @@ from nao_kick.robot.spec import RobotSpec
 
 FALL_ANGLE = 0.8  # [rad] torso roll or pitch (LoLA's Angles) beyond which the robot is falling
 PLAN_LATENCY_CYCLES = 10  # a plan takes effect this many cycles after it was asked for (120 ms at v6: the search's
-# 7–23 ms here, several times that on the robot's Atom)
+# 7–45 ms here, several times that on the robot's Atom)
 MAX_TARGET_RATE = 60.0  # [rad/s] the most a joint target may move per second: a guard against wild commands
 # above the WBOSC's own (its wrist and hand targets chatter at up to 40 rad/s in nominal v6 kicks, seeds 5000–5005)
 PROTECTIVE_STIFFNESS = 0.25
@@ -103,7 +103,11 @@ class KickRuntime:
             raise ValueError(f"bundle {self.bundle.path}: the network answers shape {probe.shape}, not "
                              f"({NUM_LOLA_JOINTS},)")
         self.planner = ProcessPlanner(plan_latency_cycles, block=plan_wait)  # its process starts with the kick
-        self.kick = ResidualKick(self.spec, residual, policy, self.planner)
+        try:
+            self.kick = ResidualKick(self.spec, residual, policy, self.planner)
+        except BaseException:
+            self.planner.close()
+            raise
         self.dt = self.spec.control_dt
         self.ramp_s = float(ramp_s)
         self.budget_s = budget_s if budget_s is not None else 0.5 * self.dt

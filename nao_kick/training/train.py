@@ -11,7 +11,8 @@ holds:
 - ``tb/`` (TensorBoard), ``eval/evaluations.npz`` (``EvalCallback``: mean return and success rate on a separate
   env, seeds ``EVAL_SEED + seed``; a resumed segment's in ``eval/from-<steps>/``), ``checkpoints/`` (model and
   VecNormalize statistics every ``checkpoint_freq`` steps: ``--resume RUN [--timesteps N]`` continues from the
-  newest, its envs seeded ``seed + steps done``);
+  newest, its envs seeded ``seed + steps done``); Ctrl-C saves a checkpoint at the step it stopped and the policy,
+  and marks the segment ``interrupted`` (the command exits 130);
 - ``policy/``: the final policy folder (``policy_dir``), which ``nao-kick eval --policy`` runs.
 
 Training episodes are not drawn from the evaluation seeds: each training env is seeded once with ``seed + i``
@@ -197,8 +198,15 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
                               log_path=str(run_dir / "eval" / (f"from-{done_before}" if done_before else "")),
                               best_model_save_path=None, deterministic=True, verbose=0)]
     start = time.perf_counter()
-    model.learn(total_timesteps=max(total - done_before, 0), callback=callbacks, progress_bar=progress,
-                reset_num_timesteps=resume is None, tb_log_name=algo)
+    interrupted = False
+    try:
+        model.learn(total_timesteps=max(total - done_before, 0), callback=callbacks, progress_bar=progress,
+                    reset_num_timesteps=resume is None, tb_log_name=algo)
+    except KeyboardInterrupt:  # Ctrl-C: what was learnt is kept, as a checkpoint --resume continues from
+        interrupted = True
+        model.save(run_dir / "checkpoints" / f"model_{model.num_timesteps}_steps.zip")
+        if normalize is not None:
+            venv.save(str(run_dir / "checkpoints" / f"model_vecnormalize_{model.num_timesteps}_steps.pkl"))
     wall = time.perf_counter() - start
     steps = model.num_timesteps - done_before
     residual = ResidualConfig(**env_kwargs["residual"]) if isinstance(env_kwargs.get("residual"), dict) else None
@@ -215,11 +223,15 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
             venv.save(str(run_dir / "vecnormalize.pkl"))
     record = json.loads((run_dir / "run.json").read_text())
     record["segments"].append({"from_steps": done_before, "to_steps": model.num_timesteps, "wall_time_s": wall,
-                               "env_steps_per_s": steps / wall if wall > 0 else None,
+                               "env_steps_per_s": steps / wall if wall > 0 else None, "interrupted": interrupted,
                                "finished": datetime.now(UTC).isoformat()})
     record["timesteps"] = model.num_timesteps
     record["wall_time_s"] = sum(s["wall_time_s"] for s in record["segments"])
     write_json_atomic(run_dir / "run.json", record)
-    venv.close()
-    eval_env.close()
+    for env in (venv, eval_env):
+        try:
+            env.close()
+        except (EOFError, BrokenPipeError, ConnectionResetError):  # workers that Ctrl-C stopped already
+            if not interrupted:
+                raise
     return run_dir
