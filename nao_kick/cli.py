@@ -114,6 +114,28 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 130 if last.get("interrupted") else 0
 
 
+def _cmd_curves(args: argparse.Namespace) -> int:
+    from nao_kick.training.curves import load_curve, plot, summarize
+
+    curves = [load_curve(run) for run in args.runs]
+    base = None
+    if args.base is not None:
+        if not args.base.exists():
+            raise ValueError(f"no evaluation record at {args.base}")
+        base = float(json.loads(args.base.read_text())["aggregate"]["success_rate"])
+    plot(curves, args.out, base)
+    summary = {"base_record": str(args.base) if args.base else None, "base_success": base,
+               "methods": summarize(curves, base)}
+    for method, row in summary["methods"].items():
+        print(f"{method}: seeds {row['seeds']}, {len(row['steps'])} evaluations of {row['episodes_per_evaluation']} "
+              f"episodes, final mean success {row['final_mean_success']:.0%}, reaches the base at "
+              f"{row['steps_to_base'] if row['steps_to_base'] is not None else 'no evaluation'}")
+    if args.json:
+        write_json_atomic(args.json, summary)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def _cmd_export(args: argparse.Namespace) -> int:
     from nao_kick.deploy.export import export_bundle
 
@@ -378,6 +400,13 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--checkpoint-freq", type=int, default=50_000, help="env steps between checkpoints")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(func=_cmd_train)
+
+    cu = sub.add_parser("curves", help="learning curves (success rate vs env steps) from training runs' logs")
+    cu.add_argument("runs", type=Path, nargs="+", help="run folders (nao-kick train's)")
+    cu.add_argument("--base", type=Path, default=None, help="an evaluation record (nao-kick eval --json): the base")
+    cu.add_argument("--out", type=Path, default=Path("out/learning_curves.png"))
+    cu.add_argument("--json", type=Path, default=None, help="write the summary here")
+    cu.set_defaults(func=_cmd_curves)
 
     ex = sub.add_parser("export", help="a policy folder as a robot bundle (ONNX, numpy weights, contract)")
     ex.add_argument("--policy", type=Path, default=None, help="a policy folder (nao-kick train's RUN/policy)")
