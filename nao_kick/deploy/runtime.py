@@ -133,7 +133,7 @@ class KickRuntime:
     def __enter__(self) -> KickRuntime:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     # ------------------------------------------------------------------ the cycle
