@@ -157,12 +157,14 @@ def _cmd_export(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from nao_kick.deploy.perception import PerceptionInput
     from nao_kick.deploy.runtime import PLAN_LATENCY_CYCLES, KickRuntime, serve
 
     latency = PLAN_LATENCY_CYCLES if args.plan_latency is None else args.plan_latency
+    perception = PerceptionInput(args.perception_socket) if args.perception_socket else None
     with KickRuntime(args.bundle, backend=args.backend, ramp_s=args.ramp_s,
                      command=(args.direction_deg, args.distance), timing=args.timing,
-                     plan_latency_cycles=latency, plan_wait=args.plan_wait) as runtime:
+                     plan_latency_cycles=latency, plan_wait=args.plan_wait, perception=perception) as runtime:
         stats = serve(runtime, args.socket)
         planner = runtime.planner.stats
     times = np.array(stats.cycle_s) * 1e3
@@ -427,6 +429,9 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--plan-latency", type=int, default=None,
                     help="cycles (≥ 1) from asking for a kick plan to its taking effect (the search runs in a "
                          "process of its own; default: deploy.runtime.PLAN_LATENCY_CYCLES, 10)")
+    ru.add_argument("--perception-socket", default=None,
+                    help="bind this Unix datagram socket for Ball / KickCommand messages from the robot's perception "
+                         "and behaviour (deploy/perception.py; e.g. /tmp/nao-kick-perception)")
     ru.add_argument("--plan-wait", action="store_true",
                     help="a late plan waits for its due cycle (the in-process controller's commands, exactly)")
     ru.set_defaults(func=_cmd_run)

@@ -193,3 +193,35 @@ def test_a_bundle_of_another_timing_or_a_network_of_another_shape_is_refused(bun
     monkeypatch.setattr(Bundle, "residual", lambda self, backend="onnx": (lambda z: np.zeros(24, np.float32)))
     with pytest.raises(ValueError, match="answers shape"):
         KickRuntime(bundle[0])
+
+
+def test_the_ball_and_the_command_come_from_the_perception_socket(bundle, tmp_path):
+    """LoLA's packets carry no ball: the robot's perception sends it (and the behaviour the command) as datagrams."""
+    import socket
+    import time
+
+    from nao_kick.deploy.perception import PerceptionInput, send_perception
+
+    path = str(tmp_path / "perception.sock")
+    perception = PerceptionInput(path, max_age_s=0.3)
+    with KickRuntime(bundle[0], ramp_s=0.0, perception=perception) as runtime:
+        seen = []
+        observe = runtime.kick.observe
+        runtime.kick.observe = lambda obs: (seen.append(np.array(obs)), observe(obs))[1]
+        layout = {k: slice(*v) for k, v in runtime.spec.observation_layout.items()}
+        runtime.cycle(_standing_packet())  # nothing sent yet: no ball, the command-line command
+        assert seen[-1][layout["ball_visible"]][0] == 0.0
+        np.testing.assert_allclose(seen[-1][layout["command"]], runtime.default_command, atol=1e-6)
+        send_perception(path, ball=np.array((0.25, 0.05, 0.0, 0.0, 1.0)), command=np.array((0.8, 0.6, 2.5)))
+        with socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM) as sock:
+            sock.sendto(b"\xc1 not msgpack", path)
+        runtime.cycle(_standing_packet())
+        obs = seen[-1]
+        np.testing.assert_allclose(obs[layout["ball_position"]], (0.25, 0.05), atol=1e-6)
+        assert obs[layout["ball_visible"]][0] == 1.0 and perception.received == 1 and perception.malformed == 1
+        np.testing.assert_allclose(obs[layout["command"]], (0.8, 0.6, 2.5), atol=1e-6)
+        time.sleep(0.35)
+        runtime.cycle(_standing_packet())  # the estimate has aged: not seen any more, the command stays
+        assert seen[-1][layout["ball_visible"]][0] == 0.0
+        np.testing.assert_allclose(seen[-1][layout["command"]], (0.8, 0.6, 2.5), atol=1e-6)
+    assert not (tmp_path / "perception.sock").exists()  # closed with the runtime

@@ -46,7 +46,8 @@ class SensorFrame:
     episode: int | None
 
 
-def _floats(value: object, length: int, key: str) -> np.ndarray:
+def parse_floats(value: object, length: int, key: str) -> np.ndarray:
+    """``value`` as ``length`` finite float64s; ``MalformedPacketError`` naming ``key`` otherwise."""
     if not isinstance(value, list | tuple) or len(value) != length:
         raise MalformedPacketError(f"{key}: expected {length} numbers, got {type(value).__name__} "
                                    f"of length {len(value) if isinstance(value, list | tuple) else '-'}")
@@ -71,15 +72,15 @@ def parse_sensors(data: object) -> SensorFrame:
     for key, length in SENSOR_KEYS:
         if key not in data:
             raise MalformedPacketError(f"{key} is missing")
-        packet[i:i + length] = _floats(data[key], length, key)
+        packet[i:i + length] = parse_floats(data[key], length, key)
         i += length
     touch = data.get(TOUCH_KEY)
     chest = False
     if touch is not None:
-        chest = bool(_floats(touch, TOUCH_LENGTH, TOUCH_KEY)[CHEST_BUTTON] >= 0.5)
+        chest = bool(parse_floats(touch, TOUCH_LENGTH, TOUCH_KEY)[CHEST_BUTTON] >= 0.5)
     extras = {}
     for key, length in EXTENSION_KEYS:
-        extras[key] = _floats(data[key], length, key) if key in data else None
+        extras[key] = parse_floats(data[key], length, key) if key in data else None
     episode = None if extras["Episode"] is None else int(extras["Episode"][0])
     return SensorFrame(packet, chest, extras["Ball"], extras["KickCommand"], episode)
 

@@ -38,6 +38,7 @@ from nao_kick.controllers.residual import ResidualConfig, ResidualKick, frame_si
 from nao_kick.controllers.wbosc_kick import PLAN_FEATURES
 from nao_kick.deploy.bundle import Bundle, load_bundle
 from nao_kick.deploy.lola import RECEIVE_BYTES, SOCKET_PATH, MalformedPacketError, decode, pack_command, parse_sensors
+from nao_kick.deploy.perception import PerceptionInput
 from nao_kick.robot import nao_v5 as nao
 from nao_kick.robot.action import LOWER, UPPER, action_to_targets
 from nao_kick.robot.lola import LOLA_JOINTS, NUM_LOLA_JOINTS
@@ -75,7 +76,7 @@ class KickRuntime:
     def __init__(self, bundle: Bundle | Path | str, backend: str = "onnx", ramp_s: float = 1.0,
                  command: tuple[float, float] = (0.0, 2.0), budget_s: float | None = None,
                  timing: str | None = None, plan_latency_cycles: int = PLAN_LATENCY_CYCLES,
-                 plan_wait: bool = False) -> None:
+                 plan_wait: bool = False, perception: PerceptionInput | None = None) -> None:
         self.bundle = bundle if isinstance(bundle, Bundle) else load_bundle(bundle)
         contract = self.bundle.contract
         if timing is not None and contract["timing"]["name"] != timing:
@@ -102,6 +103,7 @@ class KickRuntime:
         if probe.shape != (NUM_LOLA_JOINTS,):
             raise ValueError(f"bundle {self.bundle.path}: the network answers shape {probe.shape}, not "
                              f"({NUM_LOLA_JOINTS},)")
+        self.perception = perception  # the ball and command where the packets carry none (a robot's LoLA)
         self.planner = ProcessPlanner(plan_latency_cycles, block=plan_wait)  # its process starts with the kick
         try:
             self.kick = ResidualKick(self.spec, residual, policy, self.planner)
@@ -127,8 +129,10 @@ class KickRuntime:
         self._prev_action = np.zeros(NUM_LOLA_JOINTS, np.float32)
 
     def close(self) -> None:
-        """Stop the planner process."""
+        """Stop the planner process (and close the perception input)."""
         self.planner.close()
+        if self.perception is not None:
+            self.perception.close()
 
     def __enter__(self) -> KickRuntime:
         return self
@@ -204,8 +208,13 @@ class KickRuntime:
         if self._kick_cycles == 0:
             self.builder.reset(frame.packet)
             self._prev_action[:] = 0.0
-        ball = frame.ball if frame.ball is not None else np.zeros(5)
-        command = frame.command if frame.command is not None else self.default_command
+        ball, command = frame.ball, frame.command
+        if self.perception is not None and (ball is None or command is None):
+            seen, commanded = self.perception.poll()
+            ball = ball if ball is not None else seen
+            command = command if command is not None else commanded
+        ball = ball if ball is not None else np.zeros(5)
+        command = command if command is not None else self.default_command
         obs = self.builder.build(frame.packet, self._prev_action, ball[:2], ball[2:4], ball[4] > 0.5, command,
                                  self._kick_cycles * self.dt)
         if self._kick_cycles == 0:
