@@ -225,3 +225,50 @@ def test_the_ball_and_the_command_come_from_the_perception_socket(bundle, tmp_pa
         assert seen[-1][layout["ball_visible"]][0] == 0.0
         np.testing.assert_allclose(seen[-1][layout["command"]], (0.8, 0.6, 2.5), atol=1e-6)
     assert not (tmp_path / "perception.sock").exists()  # closed with the runtime
+
+
+def test_the_runtime_commands_the_in_simulation_residual_kick(tmp_path):
+    """A residual that moves every joint (a random output layer, scaled up): the runtime, fed the recorded sensor
+    packets of an in-simulation episode, commands that episode's joint targets to float32 precision, cycle by
+    cycle (the plan search in its planner process, the simulation's inline, both with the runtime's latency)."""
+    import gymnasium as gym
+    import stable_baselines3 as sb3
+    import torch
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from nao_kick.controllers.planning import InlinePlanner
+    from nao_kick.controllers.residual import ResidualConfig
+    from nao_kick.deploy.export import export_bundle
+    from nao_kick.deploy.lola_sim import sensor_packet
+    from nao_kick.deploy.runtime import PLAN_LATENCY_CYCLES
+    from nao_kick.env.kick_env import NaoKickEnv
+    from nao_kick.robot.action import action_to_targets
+    from nao_kick.training.policy_dir import policy_controller, save_policy
+
+    residual = ResidualConfig()
+    venv = DummyVecEnv([lambda: gym.make("NaoKickResidual-v1", residual=residual, **CONDITIONS)])
+    model = sb3.PPO("MlpPolicy", venv, seed=1, device="cpu")
+    with torch.no_grad():
+        model.policy.action_net.weight.mul_(60.0)  # residuals of tenths of their range
+    policy = save_policy(tmp_path / "policy", model, "random-v6", residual, "v6")
+    venv.close()
+    bundle = export_bundle(policy, tmp_path / "bundle")
+    env = NaoKickEnv(**CONDITIONS)
+    controller = policy_controller(policy, env.robot_spec, InlinePlanner(PLAN_LATENCY_CYCLES))
+    obs, _ = env.reset(seed=1002)
+    controller.reset(obs)
+    packets, targets, base = [], [], []
+    for _ in range(250):  # through the weight shift, the lift and the swing
+        packets.append(sensor_packet(env, obs, 0))
+        action = controller.act(obs)
+        targets.append(action_to_targets(action.astype(np.float64)))
+        base.append(controller.base_targets)
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    residuals = np.abs(np.array(targets) - np.array(base))  # [rad] what the residual added to the WBOSC's
+    with KickRuntime(bundle, ramp_s=0.0, plan_wait=True) as runtime:
+        commands = np.array([_command(runtime.cycle(p))[0] for p in packets])
+        assert runtime.planner.stats.searches >= 1 and runtime.stats.rate_clamped == 0
+    assert np.abs(commands - np.array(targets)).max() <= 1e-6
+    assert np.median(residuals) > 0.005 and residuals.max() > 0.03  # it moved the joints: not the WBOSC alone

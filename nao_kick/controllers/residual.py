@@ -68,6 +68,11 @@ class ResidualKick:
         """The WBOSC's backend ("compiled" | "python")."""
         return self.base.backend
 
+    @property
+    def base_targets(self) -> np.ndarray:
+        """The WBOSC's joint targets of the last cycle (LoLA order) [rad], before the residual (a copy)."""
+        return self._q_base.copy()
+
     def use_planner(self, planner: Planner) -> None:
         """Run the WBOSC's plan search on ``planner`` (``WboscKickController.use_planner``)."""
         self.base.use_planner(planner)
