@@ -128,8 +128,8 @@ def _cmd_curves(args: argparse.Namespace) -> int:
                "methods": summarize(curves, base)}
     for method, row in summary["methods"].items():
         print(f"{method}: seeds {row['seeds']}, {len(row['steps'])} evaluations of {row['episodes_per_evaluation']} "
-              f"episodes, final mean success {row['final_mean_success']:.0%}, reaches the base at "
-              f"{row['steps_to_base'] if row['steps_to_base'] is not None else 'no evaluation'}")
+              f"episodes, final mean success {row['final_mean_success']:.0%}, at or above the base from "
+              f"{row['steps_to_base'] if row['steps_to_base'] is not None else 'no evaluation on'}")
     if args.json:
         write_json_atomic(args.json, summary)
     print(f"wrote {args.out}")

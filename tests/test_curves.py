@@ -38,7 +38,11 @@ def test_a_resumed_run_replaces_the_evaluations_after_its_checkpoint(tmp_path):
 def test_methods_are_grouped_and_reach_the_base_where_their_mean_does(tmp_path):
     curves = [load_curve(_run(tmp_path, "r0", "NaoKickResidual-v1", 0, [(0, [100, 200], [0.2, 0.4])])),
               load_curve(_run(tmp_path, "r1", "NaoKickResidual-v1", 1, [(0, [100, 200], [0.4, 0.6])])),
-              load_curve(_run(tmp_path, "s0", "NaoKick-v1", 0, [(0, [100, 200], [0.0, 0.1])]))]
+              load_curve(_run(tmp_path, "s0", "NaoKick-v1", 0, [(0, [100, 200], [0.0, 0.1])])),
+              load_curve(_run(tmp_path, "d0", "NaoKickResidual-v1", 2, [(0, [100, 200, 300], [0.4, 0.2, 0.5])]))]
+    dipping = summarize(curves[3:], base=0.3)["WBOSC + residual (PPO)"]
+    assert dipping["steps_to_base"] == 300  # above at 100, below at 200: it arrives at 300
+    curves = curves[:3]
     summary = summarize(curves, base=0.3)
     residual, scratch = summary["WBOSC + residual (PPO)"], summary["from scratch (PPO)"]
     assert residual["seeds"] == [0, 1] and residual["mean_success"] == [0.3, 0.5]
@@ -55,7 +59,7 @@ def test_the_command_plots_against_an_evaluation_record(tmp_path):
     done = subprocess.run([sys.executable, "-m", "nao_kick.cli", "curves", str(run), "--base", str(record), "--out",
                            str(out), "--json", str(summary)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert out.stat().st_size > 10_000 and "reaches the base at 200" in done.stdout
+    assert out.stat().st_size > 10_000 and "at or above the base from 200" in done.stdout
     assert json.loads(summary.read_text())["base_success"] == 0.25
     bad = subprocess.run([sys.executable, "-m", "nao_kick.cli", "curves", str(tmp_path)], capture_output=True,
                          text=True, timeout=120)

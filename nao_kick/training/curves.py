@@ -5,8 +5,8 @@ replaces the earlier segment's evaluations from its first step on) gives the suc
 episodes at each evaluation step. Runs are grouped by method: the env they trained on (``NaoKickResidual-v1``: the
 WBOSC + a residual; ``NaoKick-v1``: PPO from scratch) and the algorithm. The plot shows every seed thin and the mean
 over seeds bold, per method, with the WBOSC alone as a line (``base``: an evaluation record's success rate). The
-summary states, per method, the first evaluation step at which the mean success reached the base's and the final
-mean success.
+summary states, per method, the first evaluation step from which the mean success stays at or above the base's, and
+the final mean success.
 """
 
 from __future__ import annotations
@@ -60,14 +60,16 @@ def load_curve(run_dir: Path | str) -> Curve:
 
 
 def summarize(curves: list[Curve], base: float | None = None) -> dict:
-    """Per method: the seeds, the evaluation steps they share, the mean success there, the first step at which the
-    mean reached ``base`` (None if never) and the final mean."""
+    """Per method: the seeds, the evaluation steps they share, the mean success there, the first step from which
+    the mean stays at or above ``base`` (None if it ends below) and the final mean."""
     out = {}
     for method in sorted({c.method for c in curves}):
         group = [c for c in curves if c.method == method]
         shared = sorted(set.intersection(*(set(c.steps.tolist()) for c in group)))
         mean = np.array([np.mean([c.success[c.steps.tolist().index(s)] for c in group]) for s in shared])
-        reached = next((s for s, m in zip(shared, mean, strict=True) if base is not None and m >= base), None)
+        # the first evaluation from which the mean stays at or above the base (one noisy evaluation is no arrival)
+        above = [base is not None and m >= base for m in mean]
+        reached = next((s for k, s in enumerate(shared) if all(above[k:])), None)
         out[method] = {"seeds": [c.seed for c in group], "runs": [str(c.run) for c in group],
                        "episodes_per_evaluation": min(c.episodes for c in group), "steps": shared,
                        "mean_success": mean.round(4).tolist(), "steps_to_base": reached,
