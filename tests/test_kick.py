@@ -170,13 +170,45 @@ def test_the_kick_waits_for_the_balls_first_sight_and_then_plans_it_with_a_free_
 @pytest.mark.parametrize(("field", "value", "match"), [
     ("strike_speed", 0.0, "strike_speed"), ("support_com_x", 0.2, "support_com_x"), ("balance", "zmp", "balance"),
     ("support_steps", ((0.1, 0.0),), "support_steps"), ("support_steps", ((0.0, -0.02),), "support_steps"),
-    ("torso_lean", 0.8, "torso_lean"),
+    ("torso_lean", 0.8, "torso_lean"), ("position_joints", ("LWrist",), "position_joints"),
 ])
 def test_bad_wbosc_configurations_name_the_field(field, value, match):
     from nao_kick.controllers.wbosc_kick import WboscConfig
 
     with pytest.raises(ValueError, match=match):
         WboscConfig(**{field: value})
+
+
+@pytest.mark.parametrize("position_joints", [None, ()])
+def test_the_kick_commands_do_not_chatter_at_v6(position_joints):
+    """At the V6 timing (36 ms round trip), nominal noise, a randomized robot: no joint's target jumps back and
+    forth from cycle to cycle (RMS second difference over the episode ≤ 0.08 rad; the legs' ≈ 0.02). The hands,
+    wrists and forearms are held at their posture targets (``WboscConfig.position_joints``); put through the
+    τ → position interface (``()``) their servos chase their own delayed readings (RMS ≈ 0.3 rad)."""
+    from nao_kick.controllers.wbosc_kick import POSITION_JOINTS, WboscConfig, WboscKickController
+    from nao_kick.robot.action import action_to_targets
+    from nao_kick.robot.lola import LOLA_JOINTS
+
+    env = NaoKickEnv(timing="v6", ball_obs="oracle", randomize=True, noise="nominal")
+    config = WboscConfig() if position_joints is None else WboscConfig(position_joints=position_joints)
+    ctrl = WboscKickController(env.robot_spec, config)
+    obs, _ = env.reset(seed=3, options={"task": KickTask("left", np.array((0.27, 0.055)), 0.0, 2.0)})
+    ctrl.reset(obs)
+    actions = []
+    while True:
+        actions.append(ctrl.act(obs)[:len(LOLA_JOINTS)].copy())
+        obs, _, terminated, truncated, info = env.step(actions[-1])
+        if terminated or truncated:
+            break
+    targets = np.array([action_to_targets(a) for a in actions])
+    chatter = dict(zip(LOLA_JOINTS, np.sqrt(np.mean(np.diff(targets, n=2, axis=0) ** 2, axis=0)), strict=True))
+    if position_joints is None:
+        assert not info["fell"]
+        assert max(chatter.values()) <= 0.08, chatter
+        for name in config.position_joints:
+            assert chatter[name] == 0.0, name
+    else:
+        assert max(chatter[name] for name in POSITION_JOINTS) > 0.25, chatter
 
 
 def test_keyframe_mirror_is_an_involution_and_keeps_the_symmetric_home():

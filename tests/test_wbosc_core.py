@@ -197,7 +197,9 @@ def test_compiled_and_python_controllers_command_the_same_kick_through_contact_t
             break
     assert worst < 1e-5
     if python.config.balance_enabled:  # (without balance the robot falls during the kick)
-        assert info["ball_contacts"] >= 1 and steps * env.dt > python.plan.t_done  # through contact, past the plan
+        assert info["ball_contacts"] >= 1  # through contact
+    if python.config.balance_enabled and python.config.torso_gains is not None:  # (without the torso task it
+        assert steps * env.dt > python.plan.t_done  # may lean back and fall after the contact) past the plan
     assert mirror.failures == python.failures == 0
     env.close()
 

@@ -59,6 +59,7 @@ SWING_PHASES = ("swing", "strike", "wrap")  # the kick leg swings (balance's swi
 SUPPORT_MARGIN = 0.015  # [m] the desired CoP stays this far inside the sole
 MAX_TORSO_LEAN = 0.5  # [rad] the most a config may ask the torso to lean before the strike
 MAX_TOUCHDOWN_WAIT = 0.5  # [s] the longest the plan waits for a late foot to touch down
+POSITION_JOINTS = ("LElbowYaw", "RElbowYaw", "LWristYaw", "RWristYaw", "LHand", "RHand")  # see WboscConfig
 CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
 
 
@@ -116,6 +117,11 @@ class WboscConfig:
     # (q_des = q + (τ + c·D·q̇)/K). With all of it the kick fell in 16 % of v1's default episodes (seeds
     # 5000–5079), with 0.85 / 0.7 / 0.5 in 6 / 3 / 4 %, success 21 / 25 / 23 / 20 % (the velocity feed-forward
     # acts a command delay late); the simulator's own kd (the gains before the identification) amounts to ≈ 0.9
+    position_joints: tuple[str, ...] = POSITION_JOINTS  # commanded at their posture targets, not through the
+    # interface: what they turn is so light (forearm about its axis 5e-4 kg·m², hand 7e-5, fingers ≈ 0) that the
+    # WBOSC asks them for almost no torque and the interface's q_des ≈ q + c·D·q̇/K has the servo chase its own
+    # delayed, noisy reading (at v6 the hands swung between their limits every cycle); () puts every joint
+    # through the interface
     predict_state: bool = True  # run the WBOSC on the state predicted for when the command takes effect
     backend: str = "auto"  # "compiled" (the control cycle in C++: kick_cycle.hpp) | "python" (the reference
     # modules) | "auto": compiled where it is built; both command the same kick (tests/test_wbosc_core.py)
@@ -136,6 +142,9 @@ class WboscConfig:
                 raise ValueError(f"{name} must be two gains (kp, kd) ≥ 0, got {gains}")
         if self.interface not in ("blackbox", "integration"):
             raise ValueError(f"interface must be 'blackbox' or 'integration', got {self.interface!r}")
+        unknown = [name for name in self.position_joints if name not in LOLA_JOINTS]
+        if unknown:
+            raise ValueError(f"position_joints: {unknown} are not LoLA joints")
         if self.strike_speed is not None and not self.strike_speed > 0:
             raise ValueError(f"strike_speed must be > 0 m/s, got {self.strike_speed}")
         for step in self.support_steps:
@@ -177,6 +186,7 @@ class WboscKickController:
                       if self.config.torso_gains is not None else None)
         self.posture = PostureTask(self.dyn, *self.config.posture_gains)
         self.posture.target = np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS])
+        self._position_joints = [LOLA_JOINTS.index(name) for name in self.config.position_joints]
         self._gaze_camera = self.dyn.frame_id("CameraBottom_frame")
         self._head = [LOLA_JOINTS.index("HeadYaw"), LOLA_JOINTS.index("HeadPitch")]
         self._head_q = np.asarray(self.dyn.lola_q)[self._head]
@@ -229,7 +239,8 @@ class WboscKickController:
                 "support_com_x": c.support_com_x, "crouch": CROUCH, "step_com_inward": STEP_COM_INWARD,
                 "sole_center_x": nao.SOLE_CENTER_X, "sole_center_y_outboard": nao.SOLE_CENTER_Y_OUTBOARD,
                 "sole_half": _SOLE_HALF, "integration": isinstance(i, IntegrationInterface), **integration,
-                "K": i.K, "D": i.D, "home": HOME, "lower": LOWER, "upper": UPPER,
+                "K": i.K, "D": i.D, "position_joints": self._position_joints, "home": HOME, "lower": LOWER,
+                "upper": UPPER,
                 "stiffness_actions": 0 if self._stiffness_action is None else len(self._stiffness_action)}
 
     # ------------------------------------------------------------------ API
@@ -323,7 +334,9 @@ class WboscKickController:
         torque, qdd = sol
         self.last_qdd = qdd
         act = self.dyn.lola_v
-        return self._action(self.interface.targets(joints, v[act], torque, qdd[act], self.spec.control_dt))
+        targets = self.interface.targets(joints, v[act], torque, qdd[act], self.spec.control_dt)
+        targets[self._position_joints] = self.posture.target[self._position_joints]
+        return self._action(targets)
 
     def plan_features(self, t: float) -> np.ndarray:
         """The kick's plan as the last control cycle at episode time t [s] saw it (``PLAN_FEATURES``): the phase
