@@ -58,6 +58,34 @@ def test_the_first_plan_takes_effect_latency_cycles_after_the_ball_is_seen():
     assert starts[:7] == [WAITING_START] * 7 and starts[7] == pytest.approx(7 * dt) and starts[8] == starts[7]
 
 
+def test_the_waiting_kick_skips_the_clearance_search_and_waits_as_the_full_plan_would():
+    """The kick a controller with a plan latency holds until its first plan is due is made in the control cycle,
+    so cheaply: its path is not pushed clear of the support foot. It never starts, and until it would it is the
+    plan that keeps clear: the same standing foot references and the plan features the residual sees."""
+    import math
+
+    from nao_kick.controllers.kick_search import LOOK_SPOT
+
+    env = NaoKickEnv(noise="none", ball_obs="oracle", randomize=False)
+    controller = WboscKickController(env.robot_spec, planner=InlinePlanner(7))
+    obs, _ = env.reset(seed=5000)
+    controller.reset(obs)
+    waiting = controller.plan
+    cos_d, sin_d, distance = obs[slice(*env.robot_spec.observation_layout["command"])]
+    kept = controller.search._plan_for(controller.pose, np.array(LOOK_SPOT), math.atan2(sin_d, cos_d),
+                                       float(distance), None, None, WAITING_START)[1]
+    assert waiting.t_start == kept.t_start == WAITING_START
+    assert waiting.clearance < 0.0 <= kept.clearance  # the full plan had to push its path outboard
+    assert (waiting.foot, waiting.foot_speed, waiting.direction) == (kept.foot, kept.foot_speed, kept.direction)
+    for t in (0.0, 1.0, 10.0):
+        assert waiting.phase(t) == kept.phase(t)
+        for a, b in zip(waiting.foot_reference(t), kept.foot_reference(t), strict=True):
+            np.testing.assert_array_equal(a, b)
+    features = [controller.plan_features(t) for t in (0.0, 0.5)]
+    controller.plan = kept
+    np.testing.assert_array_equal(features, [controller.plan_features(t) for t in (0.0, 0.5)])
+
+
 def test_a_replan_due_after_the_foot_has_lifted_is_dropped():
     """With a latency of 1 s the moved ball's re-plan comes after the lift: the kick goes on as first planned."""
     env = NaoKickEnv(noise="none", ball_obs="oracle", randomize=False, disturbance="moving-ball")

@@ -99,7 +99,7 @@ class KickPlan:
 
     def __init__(self, foot: str, sole_start: np.ndarray, ball_xy: np.ndarray, direction: float, distance: float,
                  hip: np.ndarray, timing: KickTiming, foot_speed: float, support_xy: np.ndarray,
-                 t_start: float = 0.0) -> None:
+                 t_start: float = 0.0, keep_clear: bool = True) -> None:
         if foot not in ("left", "right"):
             raise ValueError(f"foot must be 'left' or 'right', got {foot!r}")
         if not foot_speed > 0:
@@ -159,9 +159,9 @@ class KickPlan:
         # the foot turns while it moves: push the retract and stop poses outboard until the whole path keeps
         # the kick footprint clear of the support sole (the strike line itself was chosen clear)
         side = 1.0 if foot == "left" else -1.0
-        for _ in range(MAX_OUTBOARD_STEPS):
+        for _ in range(MAX_OUTBOARD_STEPS):  # (keep_clear=False: measured, not pushed: a plan that only waits)
             t_worst, self.clearance = self._worst_clearance(support_xy)
-            if self.clearance >= 0.0 or self.t_strike <= t_worst <= self.t_through:
+            if not keep_clear or self.clearance >= 0.0 or self.t_strike <= t_worst <= self.t_through:
                 break
             self._key_poses["retract" if t_worst < self.t_strike else "stop"][1] += side * OUTBOARD_STEP
             self._build_segments()

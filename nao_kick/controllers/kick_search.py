@@ -146,7 +146,7 @@ class KickSearch:
         planner has a latency holds until its first plan is due (it stands and looks for the ball)."""
         cos_d, sin_d, distance = command
         return None, self._plan_for(pose, np.array(LOOK_SPOT), math.atan2(sin_d, cos_d), float(distance), None, None,
-                                    WAITING_START)[1]
+                                    WAITING_START, waiting=True)[1]
 
     def aim_deg(self, foot: str) -> float:
         """The aim correction [deg] the plans of ``foot`` carry (the kick aims this much off the command)."""
@@ -154,10 +154,12 @@ class KickSearch:
 
     def _plan_for(self, pose: StandingPose, ball: np.ndarray, direction: float, distance: float,
                   step_xy: tuple[float, float] | SupportStep | None, foot: str | None,
-                  t_start: float) -> tuple[SupportStep | None, KickPlan, float]:
+                  t_start: float, waiting: bool = False) -> tuple[SupportStep | None, KickPlan, float]:
         """The kick with ``foot`` (None: the one ``choose_foot`` picks) after the support foot has stepped
         ``step_xy`` (forward, outward [m]; a ``SupportStep``: that step; None: no step), starting at plan time
-        ``t_start`` [s] (a new step's start, or the kick's), and the calibration's strongest kick [m] from there."""
+        ``t_start`` [s] (a new step's start, or the kick's), and the calibration's strongest kick [m] from there.
+        ``waiting``: a plan that waits and is replaced before it starts — in the control cycle, so made cheaply:
+        its path is not pushed clear of the support foot, its strength not looked up (NaN)."""
         feet = {side: p[:2].copy() for side, p in pose.feet.items()}
         foot = foot or choose_foot(ball, direction, feet)
         support = other_foot(foot)
@@ -173,7 +175,9 @@ class KickSearch:
         direction -= math.radians(self.aim_deg(foot))
         hip = pose.hips_on_one_leg[foot] + np.array((*shift, 0.0))  # the hip follows the support foot
         plan = KickPlan(foot, pose.feet[foot], ball, direction, distance, hip, self.config.timing, speed,
-                        feet[support] + shift, t_start=t_start if step is None else step.t_done)
+                        feet[support] + shift, t_start=t_start if step is None else step.t_done, keep_clear=not waiting)
+        if waiting:
+            return step, plan, math.nan
         strongest = math.inf if self.calibration is None else self.calibration.max_distance(ball_offset)
         return step, plan, strongest
 
