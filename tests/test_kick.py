@@ -183,8 +183,8 @@ def test_bad_wbosc_configurations_name_the_field(field, value, match):
 def test_the_kick_commands_do_not_chatter_at_v6(position_joints):
     """At the V6 timing (36 ms round trip), nominal noise, a randomized robot: no joint's target jumps back and
     forth from cycle to cycle (RMS second difference over the episode ≤ 0.08 rad; the legs' ≈ 0.02). The hands,
-    wrists and forearms are held at their posture targets (``WboscConfig.position_joints``); put through the
-    τ → position interface (``()``) their servos chase their own delayed readings (RMS ≈ 0.3 rad)."""
+    wrists and forearms are held where they were at the reset (``WboscConfig.position_joints``); driven through
+    the τ → position interface (``()``) their servos chase their own delayed readings (RMS ≈ 0.3 rad)."""
     from nao_kick.controllers.wbosc_kick import POSITION_JOINTS, WboscConfig, WboscKickController
     from nao_kick.robot.action import action_to_targets
     from nao_kick.robot.lola import LOLA_JOINTS
@@ -205,8 +205,10 @@ def test_the_kick_commands_do_not_chatter_at_v6(position_joints):
     if position_joints is None:
         assert not info["fell"]
         assert max(chatter.values()) <= 0.08, chatter
+        first = targets[0]
         for name in config.position_joints:
-            assert chatter[name] == 0.0, name
+            k = LOLA_JOINTS.index(name)
+            assert chatter[name] == 0.0 and targets[-1][k] == first[k], name
     else:
         assert max(chatter[name] for name in POSITION_JOINTS) > 0.25, chatter
 

@@ -249,7 +249,7 @@ def test_the_runtime_commands_the_in_simulation_residual_kick(tmp_path):
     venv = DummyVecEnv([lambda: gym.make("NaoKickResidual-v1", residual=residual, **CONDITIONS)])
     model = sb3.PPO("MlpPolicy", venv, seed=1, device="cpu")
     with torch.no_grad():
-        model.policy.action_net.weight.mul_(60.0)  # residuals of tenths of their range
+        model.policy.action_net.weight.mul_(40.0)  # residuals of tenths of their range
     policy = save_policy(tmp_path / "policy", model, "random-v6", residual, "v6")
     venv.close()
     bundle = export_bundle(policy, tmp_path / "bundle")

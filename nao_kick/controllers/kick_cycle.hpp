@@ -67,7 +67,6 @@ struct CycleConfig {
   bool integration = false, pure = false;
   double drift_correction = 0.5, lookahead = 1.0;
   VectorXd K, D;  // identified servo gains (25)
-  std::vector<int> position_joints;  // LoLA indices commanded at their posture targets (WboscConfig.position_joints)
   // action (action.py)
   VectorXd home, lower, upper;
   int stiffness_actions = 0;  // trailing stiffness entries of the action, all 1 (full stiffness)
@@ -346,9 +345,7 @@ class KickCycle {
       qd(i) = v(core_.lola_v_indices()[i]);
       qdd_act(i) = qdd(core_.lola_v_indices()[i]);
     }
-    VectorXd targets = interface_targets(joints, qd, torque, qdd_act);
-    for (const int j : c_.position_joints) targets(j) = posture_target_(j);
-    return action(targets);
+    return action(interface_targets(joints, qd, torque, qdd_act));
   }
 
   bool solve_at(const VectorXd& q, const VectorXd& v, const CycleReferences& r, const Vec2& ball, VectorXd& torque,

@@ -87,7 +87,6 @@ PYBIND11_MODULE(_wbosc_core, m) {
       .def_readwrite("posture_target", &CycleConfig::posture_target)
       .def_readwrite("camera_frame", &CycleConfig::camera_frame)
       .def_readwrite("head_joints", &CycleConfig::head_joints)
-      .def_readwrite("position_joints", &CycleConfig::position_joints)
       .def_readwrite("head_q", &CycleConfig::head_q)
       .def_readwrite("head_lower", &CycleConfig::head_lower)
       .def_readwrite("head_upper", &CycleConfig::head_upper)

@@ -117,11 +117,11 @@ class WboscConfig:
     # (q_des = q + (τ + c·D·q̇)/K). With all of it the kick fell in 16 % of v1's default episodes (seeds
     # 5000–5079), with 0.85 / 0.7 / 0.5 in 6 / 3 / 4 %, success 21 / 25 / 23 / 20 % (the velocity feed-forward
     # acts a command delay late); the simulator's own kd (the gains before the identification) amounts to ≈ 0.9
-    position_joints: tuple[str, ...] = POSITION_JOINTS  # commanded at their posture targets, not through the
-    # interface: what they turn is so light (forearm about its axis 5e-4 kg·m², hand 7e-5, fingers ≈ 0) that the
-    # WBOSC asks them for almost no torque and the interface's q_des ≈ q + c·D·q̇/K has the servo chase its own
-    # delayed, noisy reading (at v6 the hands swung between their limits every cycle); () puts every joint
-    # through the interface
+    position_joints: tuple[str, ...] = POSITION_JOINTS  # held where they were measured at the reset, not driven
+    # through the interface: what they turn is so light (forearm about its axis 5e-4 kg·m², hand 7e-5, fingers ≈ 0)
+    # that the WBOSC asks them for almost no torque and the interface's q_des ≈ q + c·D·q̇/K has the servo chase
+    # its own delayed, noisy reading (at v6 the hands swung between their limits every cycle); () drives every
+    # joint through the interface
     predict_state: bool = True  # run the WBOSC on the state predicted for when the command takes effect
     backend: str = "auto"  # "compiled" (the control cycle in C++: kick_cycle.hpp) | "python" (the reference
     # modules) | "auto": compiled where it is built; both command the same kick (tests/test_wbosc_core.py)
@@ -239,8 +239,7 @@ class WboscKickController:
                 "support_com_x": c.support_com_x, "crouch": CROUCH, "step_com_inward": STEP_COM_INWARD,
                 "sole_center_x": nao.SOLE_CENTER_X, "sole_center_y_outboard": nao.SOLE_CENTER_Y_OUTBOARD,
                 "sole_half": _SOLE_HALF, "integration": isinstance(i, IntegrationInterface), **integration,
-                "K": i.K, "D": i.D, "position_joints": self._position_joints, "home": HOME, "lower": LOWER,
-                "upper": UPPER,
+                "K": i.K, "D": i.D, "home": HOME, "lower": LOWER, "upper": UPPER,
                 "stiffness_actions": 0 if self._stiffness_action is None else len(self._stiffness_action)}
 
     # ------------------------------------------------------------------ API
@@ -261,6 +260,7 @@ class WboscKickController:
     def reset(self, obs: np.ndarray) -> None:
         """A new episode from its first observation (the kick command and the ball estimate are in it)."""
         o = self._parse(obs)
+        self._held_action = targets_to_action(o["joint_position"])[self._position_joints].astype(np.float32)
         self.estimator.reset(o["joint_position"], o["torso_angles"], o["fsr"])
         self.interface.reset()
         self.dyn.update(self.estimator.q, self.estimator.v)
@@ -312,8 +312,12 @@ class WboscKickController:
         self._replan(obs, t)
         self._take_plan(t)
         self._cycle += 1
-        if self.cycle is not None:
-            return self.cycle.act(obs)
+        action = self.cycle.act(obs) if self.cycle is not None else self._python_cycle(obs, t)
+        action[self._position_joints] = self._held_action
+        return action
+
+    def _python_cycle(self, obs: np.ndarray, t: float) -> np.ndarray:
+        """The control cycle in Python (the compiled cycle's reference): the action for ``obs`` at time t [s]."""
         o = self._parse(obs)
         q, v = self.estimator.update(o["joint_position"], o["gyroscope"], o["torso_angles"], o["fsr"])
         t = self._plan_time(t, self.estimator.down)
@@ -334,9 +338,7 @@ class WboscKickController:
         torque, qdd = sol
         self.last_qdd = qdd
         act = self.dyn.lola_v
-        targets = self.interface.targets(joints, v[act], torque, qdd[act], self.spec.control_dt)
-        targets[self._position_joints] = self.posture.target[self._position_joints]
-        return self._action(targets)
+        return self._action(self.interface.targets(joints, v[act], torque, qdd[act], self.spec.control_dt))
 
     def plan_features(self, t: float) -> np.ndarray:
         """The kick's plan as the last control cycle at episode time t [s] saw it (``PLAN_FEATURES``): the phase
