@@ -229,8 +229,6 @@ def test_every_plan_of_the_standard_scenario_ends_inside_the_episode():
     assert KickScenario().distance_m == (1.0, 4.0)
 
 
-@pytest.mark.xfail(strict=True, reason="seed 14 (a ball 10 cm nearer than the nominal spot, sent 14° inwards) falls: "
-                   "the support foot rolls onto its edge in the recovery — open in the NaoKick-v1 issue")
 def test_the_kick_ends_standing_upright_and_the_robot_stays_up_long_after():
     """Nominal noise, 20 seeds of the standard scenario: 10 s after each kick plan ends the robot still stands,
     its torso within 10° of upright."""
