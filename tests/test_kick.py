@@ -186,7 +186,7 @@ def test_the_kick_commands_do_not_chatter_at_v6(position_joints):
     wrists and forearms are held where they were at the reset (``WboscConfig.position_joints``); driven through
     the τ → position interface (``()``) their servos chase their own delayed readings (RMS ≈ 0.3 rad)."""
     from nao_kick.controllers.wbosc_kick import POSITION_JOINTS, WboscConfig, WboscKickController
-    from nao_kick.robot.action import action_to_targets
+    from nao_kick.robot.action import LOWER, UPPER, action_to_targets
     from nao_kick.robot.lola import LOLA_JOINTS
 
     env = NaoKickEnv(timing="v6", ball_obs="oracle", randomize=True, noise="nominal")
@@ -194,7 +194,7 @@ def test_the_kick_commands_do_not_chatter_at_v6(position_joints):
     ctrl = WboscKickController(env.robot_spec, config)
     obs, _ = env.reset(seed=3, options={"task": KickTask("left", np.array((0.27, 0.055)), 0.0, 2.0)})
     ctrl.reset(obs)
-    actions = []
+    reset_obs, actions = obs.copy(), []
     while True:
         actions.append(ctrl.act(obs)[:len(LOLA_JOINTS)].copy())
         obs, _, terminated, truncated, info = env.step(actions[-1])
@@ -206,9 +206,10 @@ def test_the_kick_commands_do_not_chatter_at_v6(position_joints):
         assert not info["fell"]
         assert max(chatter.values()) <= 0.08, chatter
         first = targets[0]
-        for name in config.position_joints:
+        start = np.clip(reset_obs[slice(*env.robot_spec.observation_layout["joint_position"])], LOWER, UPPER)
+        for name in config.position_joints:  # held where they were at the reset
             k = LOLA_JOINTS.index(name)
-            assert chatter[name] == 0.0 and targets[-1][k] == first[k], name
+            assert chatter[name] == 0.0 and first[k] == pytest.approx(start[k], abs=1e-5), name
     else:
         assert max(chatter[name] for name in POSITION_JOINTS) > 0.25, chatter
 

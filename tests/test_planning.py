@@ -60,8 +60,8 @@ def test_the_first_plan_takes_effect_latency_cycles_after_the_ball_is_seen():
 
 def test_the_waiting_kick_skips_the_clearance_search_and_waits_as_the_full_plan_would():
     """The kick a controller with a plan latency holds until its first plan is due is made in the control cycle,
-    so cheaply: its path is not pushed clear of the support foot. It never starts, and until it would it is the
-    plan that keeps clear: the same standing foot references and the plan features the residual sees."""
+    so cheaply: its path is not pushed clear of the support foot (the full plan had to push it). Until it would
+    start it stands as the full plan does and carries the plan features the residual sees."""
     import math
 
     from nao_kick.controllers.kick_search import LOOK_SPOT

@@ -162,7 +162,7 @@ def test_core_estimator_follows_the_python_estimator_through_a_support_change(dy
 # (timing, stiffness actions, ball observation, config): every branch of the compiled cycle
 CYCLE_VARIANTS = {"cmm-blackbox": ("v5", False, "oracle", {}),
                   "cp-integration-v6-stiffness": ("v6", True, "oracle", {"balance": "cp", "interface": "integration"}),
-                  "foot-above-balance": ("v5", False, "oracle", {"balance_first": False}),
+                  "foot-above-balance": ("v5", False, "oracle", {"balance_first": False, "position_joints": ()}),
                   "torso-below-kick-without-balance": ("v5", False, "oracle", {"torso_below_kick": True,
                                                                                "balance_enabled": False}),
                   "no-torso-task": ("v5", False, "oracle", {"torso_gains": None}),
@@ -198,8 +198,8 @@ def test_compiled_and_python_controllers_command_the_same_kick_through_contact_t
     assert worst < 1e-5
     if python.config.balance_enabled:  # (without balance the robot falls during the kick)
         assert info["ball_contacts"] >= 1  # through contact
-    if python.config.balance_enabled and python.config.torso_gains is not None:  # (without the torso task it
-        assert steps * env.dt > python.plan.t_done  # may lean back and fall after the contact) past the plan
+    if python.config.balance_enabled and python.config.torso_gains is not None:  # past the plan (without the
+        assert steps * env.dt > python.plan.t_done  # torso task the robot may lean back and fall after the contact)
     assert mirror.failures == python.failures == 0
     env.close()
 

@@ -95,7 +95,9 @@ def smoothstep(s: float | np.ndarray) -> float | np.ndarray:
 class KickPlan:
     """A kick in the robot frame: ``foot_reference(t)`` gives the kick sole's position/velocity/acceleration
     and yaw; ``phase(t)`` names the phase; ``single_support(t)`` says whether the kick foot is off the ground.
-    Times [s] count from the kick command; the kick starts at ``t_start`` (later after a support step)."""
+    Times [s] count from the kick command; the kick starts at ``t_start`` (later after a support step).
+    ``keep_clear=False``: the path is not pushed outboard to keep the feet apart (``clearance`` is measured, and
+    ``reachable`` may be False) — for a plan that only waits and is replaced before it starts."""
 
     def __init__(self, foot: str, sole_start: np.ndarray, ball_xy: np.ndarray, direction: float, distance: float,
                  hip: np.ndarray, timing: KickTiming, foot_speed: float, support_xy: np.ndarray,

@@ -143,7 +143,8 @@ class KickSearch:
 
     def waiting_plan(self, command: np.ndarray, pose: StandingPose) -> tuple[None, KickPlan]:
         """One kick (no search) planned at ``LOOK_SPOT`` that waits (``WAITING_START``): what a controller whose
-        planner has a latency holds until its first plan is due (it stands and looks for the ball)."""
+        planner has a latency holds until its first plan is due (it stands and looks for the ball). It is made in
+        the control cycle, so cheaply: its path is not pushed clear of the support foot (it never starts)."""
         cos_d, sin_d, distance = command
         return None, self._plan_for(pose, np.array(LOOK_SPOT), math.atan2(sin_d, cos_d), float(distance), None, None,
                                     WAITING_START, waiting=True)[1]

@@ -49,7 +49,8 @@ def frame_size(spec: RobotSpec) -> int:
 
 class ResidualKick:
     """The WBOSC plus a residual policy (``policy=None``: a zero residual, the WBOSC alone); ``planner`` runs the
-    WBOSC's plan search (``WboscKickController``)."""
+    WBOSC's plan search (``WboscKickController``). The residual acts on all 25 targets, the WBOSC's held position
+    joints (``WboscConfig.position_joints``) included."""
 
     def __init__(self, spec: RobotSpec, config: ResidualConfig | None = None,
                  policy: ResidualPolicy | None = None, planner: Planner | None = None) -> None:

@@ -12,8 +12,8 @@ kick foot carries the robot). Registered as ``wbosc-cp`` and ``wbosc-cmm``. The 
 The plan search (``kick_search.py``) is Python on both backends and runs on the controller's planner
 (``planning.py``: inline by default; in a process of its own on the robot, the plan taking effect a fixed number of
 cycles after it was asked for); the compiled backend runs the rest of each cycle (estimate, plan clock,
-references, gaze, balance, tasks, solve, interface, action) in C++ (``kick_cycle.hpp``), this module's ``act``
-and ``_solve_at`` being its reference.
+references, gaze, balance, tasks, solve, interface, action) in C++ (``kick_cycle.hpp``), this module's
+``_python_cycle`` and ``_solve_at`` being its reference; ``act`` holds the position joints after either.
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ plan meanwhile). ``plan_wait=True`` makes a late plan wait for its due cycle, so
 the in-process controller with an ``InlinePlanner`` of the same latency (the parity tests); on the robot a late plan
 takes effect when it arrives (``planner.stats.late``). The first cycle of a kick builds one plan without a search
 and without pushing its path clear of the support foot (the waiting kick, ``KickSearch.waiting_plan``: it never
-starts), ≈ 3 ms.
+starts), ≈ 4 ms.
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ FALL_ANGLE = 0.8  # [rad] torso roll or pitch (LoLA's Angles) beyond which the r
 PLAN_LATENCY_CYCLES = 10  # a plan takes effect this many cycles after it was asked for (120 ms at v6: the search's
 # 7–45 ms here, several times that on the robot's Atom)
 MAX_TARGET_RATE = 60.0  # [rad/s] the most a joint target may move per second: a guard against wild commands
-# above the WBOSC's own (its wrist and hand targets chatter at up to 40 rad/s in nominal v6 kicks, seeds 5000–5005)
+# above the WBOSC's own (its fastest target, the kick ankle's in the strike, moved 9 rad/s in a v6 kick)
 PROTECTIVE_STIFFNESS = 0.25
 # The protective pose: head tucked, arms in front of the chest, hips and knees bent (a fall onto them is softer).
 PROTECTIVE_POSE = {**nao.HOME_POSE, "HeadPitch": 0.4, "LShoulderPitch": 0.3, "RShoulderPitch": 0.3,
