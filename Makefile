@@ -67,6 +67,7 @@ bench: $(STAMP)
 	$(VENV)/bin/nao-kick bench wbosc --json out/bench_wbosc.json
 	$(VENV)/bin/nao-kick bench runtime --json out/bench_runtime.json
 	$(VENV)/bin/nao-kick bench kick-range --json out/bench_kick_range.json
+	$(VENV)/bin/nao-kick bench latency --workers 2 --json out/bench_latency.json
 
 model: $(STAMP)
 	$(VENV)/bin/nao-kick model

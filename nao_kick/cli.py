@@ -245,6 +245,16 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                   f"{row['ball_speed_mps']:5.2f}   {row['ball_to_foot']:5.2f}      "
                   + "  ".join(f"{s:4.2f}" for s in share)
                   + f"       {row['saturated_share']:5.0%}    {row['ball_travel_m']:5.2f}  {row['fell']}")
+    elif args.name == "latency":
+        from nao_kick.bench.latency import run
+
+        out = run(kicks_per_foot=args.kicks, workers=args.workers)
+        print(f"strike {out['strike_speed_mps']} m/s, seeds {out['seeds'][0]}…{out['seeds'][1]} × both feet; "
+              f"{out['conditions']}")
+        print(f"{'variant':30s} falls  ball [m/s]  travel [m]  peak tilt [°]")
+        for row in out["rows"]:
+            print(f"{row['variant']:30s} {row['falls']:2d}/{row['kicks']:<2d}   {row['ball_speed_mps_median']:5.2f}"
+                  f"       {row['ball_travel_m_median']:5.2f}        {row['peak_tilt_deg_median']:5.1f}")
     elif args.name == "push":
         from nao_kick.bench.push import run
 
@@ -454,9 +464,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     be = sub.add_parser("bench", help="run a benchmark (prints figures, optional JSON)")
     be.add_argument("name", choices=("env", "timestep", "vision", "wbosc", "interfaces", "push", "runtime",
-                                     "kick-range"))
+                                     "kick-range", "latency"))
     be.add_argument("--bundle", type=Path, default=None, help="runtime: a bundle (default: an untrained v6 one)")
     be.add_argument("--trials", type=int, default=10, help="push: trials per speed and controller")
+    be.add_argument("--kicks", type=int, default=8, help="latency: kicks per foot and variant")
+    be.add_argument("--workers", type=int, default=1, help="latency: parallel processes")
     be.add_argument("--balance", default="cmm", help="push: balance controller, cmm | cp")
     be.add_argument("--steps", type=int, default=250, help="env: control steps per round")
     be.add_argument("--repeats", type=int, default=20, help="env: rounds, env and physics alternating (best of each)")

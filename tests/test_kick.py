@@ -171,6 +171,7 @@ def test_the_kick_waits_for_the_balls_first_sight_and_then_plans_it_with_a_free_
     ("strike_speed", 0.0, "strike_speed"), ("support_com_x", 0.2, "support_com_x"), ("balance", "zmp", "balance"),
     ("support_steps", ((0.1, 0.0),), "support_steps"), ("support_steps", ((0.0, -0.02),), "support_steps"),
     ("torso_lean", 0.8, "torso_lean"), ("position_joints", ("LWrist",), "position_joints"),
+    ("prediction_horizon_s", -0.01, "prediction_horizon_s"),
 ])
 def test_bad_wbosc_configurations_name_the_field(field, value, match):
     from nao_kick.controllers.wbosc_kick import WboscConfig
@@ -212,6 +213,41 @@ def test_the_kick_commands_do_not_chatter_at_v6(position_joints):
             assert chatter[name] == 0.0 and first[k] == pytest.approx(start[k], abs=1e-5), name
     else:
         assert max(chatter[name] for name in POSITION_JOINTS) > 0.25, chatter
+
+
+@pytest.mark.parametrize("backend", ["python", "compiled"])
+def test_the_state_prediction_horizon_defaults_to_the_command_delay_and_changes_the_commands(backend):
+    from nao_kick.controllers import compiled
+    from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+
+    if backend == "compiled" and not compiled.available():
+        pytest.skip("the compiled core is not built")
+    env = NaoKickEnv(timing="v6", ball_obs="oracle", randomize=False, noise="nominal")
+    runs = {}
+    for horizon in (None, env.robot_spec.control_dt, 0.0):
+        ctrl = WboscKickController(env.robot_spec, WboscConfig(prediction_horizon_s=horizon, backend=backend))
+        obs, _ = env.reset(seed=2)
+        ctrl.reset(obs)
+        actions = []
+        for _ in range(60):
+            actions.append(ctrl.act(obs))
+            obs, *_ = env.step(actions[-1])
+        runs[horizon] = np.array(actions)
+    assert ctrl.prediction_horizon == 0.0
+    np.testing.assert_array_equal(runs[None], runs[env.robot_spec.control_dt])  # v6: one cycle of command delay
+    assert np.abs(runs[None] - runs[0.0]).max() > 1e-3
+
+
+def test_the_latency_bench_separates_the_v6_delays_and_rejects_unknown_variants():
+    from nao_kick.bench.latency import VARIANTS, run
+
+    v5, v6 = VARIANTS["v5"][0], VARIANTS["v6"][0]
+    no_sensor, with_sensor = VARIANTS["12 ms, no sensor delay"][0], VARIANTS["10 ms, 1-cycle sensor delay"][0]
+    assert (no_sensor.control_dt, no_sensor.sensor_delay) == (v6.control_dt, 0) and v6.sensor_delay == 1
+    assert (with_sensor.control_dt, with_sensor.sensor_delay) == (v5.control_dt, 1) and v5.sensor_delay == 0
+    assert VARIANTS["v6, prediction 24 ms"][1]["prediction_horizon_s"] == pytest.approx(v6.round_trip_s - v6.control_dt)
+    with pytest.raises(ValueError, match="variants"):
+        run(variants=("v7",))
 
 
 def test_keyframe_mirror_is_an_involution_and_keeps_the_symmetric_home():

@@ -123,6 +123,8 @@ class WboscConfig:
     # its own delayed, noisy reading (at v6 the hands swung between their limits every cycle); () drives every
     # joint through the interface
     predict_state: bool = True  # run the WBOSC on the state predicted for when the command takes effect
+    prediction_horizon_s: float | None = None  # [s] how far ahead (with the last cycle's q̈); None: the command
+    # delay (one cycle), the horizon the kick was tuned at; `nao-kick bench latency` shows it falling with more or less
     backend: str = "auto"  # "compiled" (the control cycle in C++: kick_cycle.hpp) | "python" (the reference
     # modules) | "auto": compiled where it is built; both command the same kick (tests/test_wbosc_core.py)
 
@@ -145,6 +147,8 @@ class WboscConfig:
         unknown = [name for name in self.position_joints if name not in LOLA_JOINTS]
         if unknown:
             raise ValueError(f"position_joints: {unknown} are not LoLA joints")
+        if self.prediction_horizon_s is not None and not 0.0 <= self.prediction_horizon_s <= 0.1:
+            raise ValueError(f"prediction_horizon_s must be in [0, 0.1] s, got {self.prediction_horizon_s}")
         if self.strike_speed is not None and not self.strike_speed > 0:
             raise ValueError(f"strike_speed must be > 0 m/s, got {self.strike_speed}")
         for step in self.support_steps:
@@ -223,7 +227,7 @@ class WboscKickController:
         return {"obs_time": self._time_index, "obs_joints": s["joint_position"][0], "obs_gyro": s["gyroscope"][0],
                 "obs_angles": s["torso_angles"][0], "obs_fsr": s["fsr"][0], "obs_ball_visible": self._visible_index,
                 "obs_ball": self._ball_index, "dt": self.spec.control_dt,
-                "command_delay": self.spec.command_delay_cycles * self.spec.control_dt,
+                "command_delay": self.prediction_horizon,
                 "predict_state": c.predict_state,
                 "balance_enabled": c.balance_enabled, "balance_first": c.balance_first,
                 "capture_point": isinstance(b, CapturePointBalance), **gains, "k_angular": b.k_angular,
@@ -303,6 +307,13 @@ class WboscKickController:
         return self.cycle.delay if self.cycle is not None else self._delay
 
     @property
+    def prediction_horizon(self) -> float:
+        """How far [s] ahead of the reading the WBOSC predicts the state it solves at
+        (``WboscConfig.prediction_horizon_s``, by default the command delay)."""
+        horizon = self.config.prediction_horizon_s
+        return self.spec.command_delay_cycles * self.spec.control_dt if horizon is None else horizon
+
+    @property
     def failures(self) -> int:
         """Control cycles of this episode whose solve broke down (the posture held instead)."""
         return self.cycle.failures if self.cycle is not None else self._failures
@@ -321,7 +332,7 @@ class WboscKickController:
         o = self._parse(obs)
         q, v = self.estimator.update(o["joint_position"], o["gyroscope"], o["torso_angles"], o["fsr"])
         t = self._plan_time(t, self.estimator.down)
-        delay = self.spec.command_delay_cycles * self.spec.control_dt
+        delay = self.prediction_horizon
         joints = o["joint_position"]
         if self.config.predict_state and self.last_qdd is not None and delay > 0:
             # the command acts after the delay: predict the state there with the previous command's q̈
