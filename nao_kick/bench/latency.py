@@ -44,25 +44,13 @@ Job = tuple[str, str, int, float]  # variant, foot, seed, strike speed [m/s]
 
 
 def _kick(job: Job) -> tuple[bool, float, float, float]:
-    """One kick: (fell, ball speed [m/s], ball travel [m], peak tilt [deg])."""
-    from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
-    from nao_kick.env.kick_env import NaoKickEnv
-    from nao_kick.env.scenario import KickScenario, KickTask
+    """One kick (the calibration's straight kick): (fell, ball speed [m/s], ball travel [m], peak tilt [deg])."""
+    from nao_kick.calibration.kick import straight_kick
+    from nao_kick.controllers.wbosc_kick import WboscConfig
 
     variant, foot, seed, speed = job
     timing, overrides = VARIANTS[variant]
-    env = NaoKickEnv(timing=timing, noise="nominal", ball_obs="vision_model", randomize=True)
-    try:
-        controller = WboscKickController(env.robot_spec, WboscConfig(strike_speed=speed, aim_correction=False,
-                                                                      **overrides))
-        obs, _ = env.reset(seed=seed, options={"task": KickTask(foot, KickScenario().nominal_spot(foot), 0.0, 2.0)})
-        controller.reset(obs)
-        while True:
-            obs, _, terminated, truncated, info = env.step(controller.act(obs))
-            if terminated or truncated:
-                break
-    finally:
-        env.close()
+    info = straight_kick(foot, 0.0, seed, timing, WboscConfig(strike_speed=speed, aim_correction=False, **overrides))
     return bool(info["fell"]), float(info["ball_speed_mps"]), float(info["ball_travel_m"]), \
         float(info["peak_tilt_deg"])
 

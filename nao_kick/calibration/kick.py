@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
+from typing import TYPE_CHECKING
 
 import numpy as np
 from tqdm import tqdm
@@ -24,32 +25,45 @@ from nao_kick.controllers.kick_calibration import (
     KickCalibration,
 )
 
+if TYPE_CHECKING:
+    from nao_kick.controllers.wbosc_kick import WboscConfig
+    from nao_kick.robot.timing import Timing
+
 # Calibration seeds start here: the evaluations and protocols use seeds below 100 000 (README, "Seeds").
 CALIBRATION_SEED = 900_000
 CONDITIONS = {"noise": "nominal", "ball_obs": "vision_model", "randomize": True}
 Job = tuple[str, float, float, str, str, int]  # foot, ball offset [m], strike speed [m/s], balance, timing, seed
 
 
-def _kick_once(job: Job) -> tuple[str, float, float, float, float, bool]:
-    """One straight kick: (foot, ball offset, strike speed, rest distance [m], direction offset [deg], fell)."""
-    from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+def straight_kick(foot: str, ball_offset_x: float, seed: int, timing: str | Timing, config: WboscConfig) -> dict:
+    """One straight kick of ``WboscKickController(config)`` with ``foot`` from its nominal spot + ``ball_offset_x``
+    [m], commanded ``CALIBRATION_DISTANCE`` straight ahead, under ``CONDITIONS`` at ``timing``: the last step's
+    info."""
+    from nao_kick.controllers.wbosc_kick import WboscKickController
     from nao_kick.env.kick_env import NaoKickEnv
     from nao_kick.env.scenario import KickScenario, KickTask
 
-    foot, offset, speed, balance, timing, seed = job
     env = NaoKickEnv(timing=timing, **CONDITIONS)
     try:
-        controller = WboscKickController(env.robot_spec, WboscConfig(balance=balance, strike_speed=speed,
-                                                                      aim_correction=False))
-        ball = KickScenario().nominal_spot(foot) + np.array((offset, 0.0))
+        controller = WboscKickController(env.robot_spec, config)
+        ball = KickScenario().nominal_spot(foot) + np.array((ball_offset_x, 0.0))
         obs, info = env.reset(seed=seed, options={"task": KickTask(foot, ball, 0.0, CALIBRATION_DISTANCE)})
         controller.reset(obs)
         while True:
             obs, _, terminated, truncated, info = env.step(controller.act(obs))
             if terminated or truncated:
-                break
+                return info
     finally:
         env.close()
+
+
+def _kick_once(job: Job) -> tuple[str, float, float, float, float, bool]:
+    """One straight kick: (foot, ball offset, strike speed, rest distance [m], direction offset [deg], fell)."""
+    from nao_kick.controllers.wbosc_kick import WboscConfig
+
+    foot, offset, speed, balance, timing, seed = job
+    info = straight_kick(foot, offset, seed, timing, WboscConfig(balance=balance, strike_speed=speed,
+                                                                 aim_correction=False))
     return foot, offset, speed, float(info["ball_travel_m"]), float(info["direction_offset_deg"]), bool(info["fell"])
 
 
