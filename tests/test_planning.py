@@ -33,14 +33,14 @@ def test_a_planner_process_commands_the_inline_kick_of_its_latency():
     process = ProcessPlanner(6, block=True)
     try:
         beside = WboscKickController(env.robot_spec, planner=process)  # its search in the planner process
-        for seed in (5000, 5001):
+        for seed in (5002, 5005):  # balls that move before the foot lifts: three re-plans each
             a, b = _kick(env, inline, seed), _kick(env, beside, seed)
             np.testing.assert_array_equal(a, b)
-        assert process.stats.searches == inline.planner.stats.searches >= 4
+        assert process.stats.searches == inline.planner.stats.searches >= 6
         assert len(process.stats.search_s) == process.stats.searches and min(process.stats.search_s) > 0
     finally:
         process.close()
-    immediate = _kick(env, WboscKickController(env.robot_spec), 5001)
+    immediate = _kick(env, WboscKickController(env.robot_spec), 5005)
     assert immediate.shape != a.shape or not np.array_equal(immediate, a)
 
 

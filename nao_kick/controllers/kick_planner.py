@@ -42,8 +42,8 @@ PRESS_DEPTH = 0.005  # [m] the put-down reference ends this far below the ground
 @dataclass(frozen=True)
 class KickTiming:
     shift: float = 0.8
-    lift: float = 0.35
-    swing: float = 0.35
+    lift: float = 0.25
+    swing: float = 0.3
     wrap: float = 0.2
     recover: float = 0.4
     place: float = 0.3

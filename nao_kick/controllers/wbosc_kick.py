@@ -61,6 +61,12 @@ MAX_TORSO_LEAN = 0.5  # [rad] the most a config may ask the torso to lean before
 MAX_TOUCHDOWN_WAIT = 0.5  # [s] the longest the plan waits for a late foot to touch down
 POSITION_JOINTS = ("LElbowYaw", "RElbowYaw", "LWristYaw", "RWristYaw", "LHand", "RHand")  # see WboscConfig
 CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
+# Each balance controller's kick timing (WboscConfig.timing None). The centroidal-momentum balance shifts the weight
+# in 0.5 s: command → contact 1.16 s median, against 1.61 s with the 0.8 s shift, 0.35 s lift and 0.35 s swing of
+# before (v1 defaults, seeds 5000–5199, the old calibration: success 33 % [27, 40] against 22.5 % [17, 29], falls
+# 2.5 % both; noise none: 45.5 % [39, 52] against 35 %, no fall). Capture-point balance fell in 30 % of those kicks
+# with the 0.5 s shift (16 % with 0.8 s): it keeps 0.8 s and takes the shorter lift and swing (falls 13.5 %).
+KICK_TIMINGS = {"cmm": KickTiming(shift=0.5), "cp": KickTiming()}
 
 
 @dataclass
@@ -89,7 +95,7 @@ class WboscConfig:
     interface: str = "blackbox"  # "blackbox" | "integration"
     balance_first: bool = True
     balance_enabled: bool = True  # False: no balance task (the push experiment's "balance off")
-    timing: KickTiming = field(default_factory=KickTiming)
+    timing: KickTiming | None = None  # the kick's phase durations; None: its balance controller's (KICK_TIMINGS)
     step_timing: StepTiming = field(default_factory=StepTiming)
     support_steps: tuple[tuple[float, float], ...] = ()  # [m] (forward, outward)
     # support-foot steps tried, in this order, where the kick does not fit standing (see KickSearch.plan); () never
@@ -131,6 +137,8 @@ class WboscConfig:
     def __post_init__(self) -> None:
         if self.balance not in BALANCE_CONTROLLERS:
             raise ValueError(f"balance must be one of {sorted(BALANCE_CONTROLLERS)}, got {self.balance!r}")
+        if self.timing is None:
+            object.__setattr__(self, "timing", KICK_TIMINGS[self.balance])
         if self.backend not in ("auto", "compiled", "python"):
             raise ValueError(f"backend must be 'auto', 'compiled' or 'python', got {self.backend!r}")
         if not abs(self.torso_lean) <= MAX_TORSO_LEAN:
