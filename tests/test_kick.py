@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from nao_kick.controllers import CONTROLLERS, make_controller
+from nao_kick.controllers import kick_planner as kp
 from nao_kick.controllers.kick_planner import TOE_X, KickPlan, KickTiming, choose_foot, sole_footprint
 from nao_kick.env.kick_env import NaoKickEnv
 from nao_kick.env.scenario import KickTask
@@ -53,6 +54,39 @@ def test_unreachable_balls_are_flagged_and_pulled_into_reach():
     near, far = _plan(ball=(0.25, -0.05)), _plan(ball=(0.6, -0.05))
     assert near.reachable and not far.reachable
     assert np.linalg.norm(far.contact - np.array((0.0, -0.05))) < 0.2
+
+
+def test_the_sole_pitch_winds_up_toe_down_and_is_smooth_with_consistent_derivatives():
+    """Flat before the lift and after the recovery, WINDUP_PITCH toe down at the end of the retraction, CONTACT_PITCH
+    at contact turning toe up; the angle and its rate are continuous and the rate and acceleration are the angle's
+    derivatives (central differences)."""
+    plan = _plan()
+    assert plan.sole_pitch(plan.t_lift - 1e-6) == (0.0, 0.0, 0.0)
+    assert plan.sole_pitch(plan.t_recovered + 1e-6) == (0.0, 0.0, 0.0)
+    assert plan.sole_pitch(plan.t_retracted)[0] == pytest.approx(kp.WINDUP_PITCH, abs=1e-9)
+    angle, rate, _ = plan.sole_pitch(plan.t_contact)
+    assert angle == pytest.approx(kp.CONTACT_PITCH, abs=1e-9) and rate < 0  # still turning back at contact
+    h = 1e-6
+    for t in np.linspace(plan.t_lift + 1e-4, plan.t_recovered - 1e-4, 400):
+        (a0, r0, _), (a1, r1, _), (_, rate, acceleration) = (plan.sole_pitch(t - h), plan.sole_pitch(t + h),
+                                                             plan.sole_pitch(t))
+        assert (a1 - a0) / (2 * h) == pytest.approx(rate, abs=1e-4)
+        if not any(abs(t - seg.t1) < 2 * h for seg in plan.pitch_segments):  # (the acceleration jumps at knots)
+            assert (r1 - r0) / (2 * h) == pytest.approx(acceleration, abs=1e-2)
+    for seg in plan.pitch_segments[:-1]:  # continuous across the knots
+        before, after = plan.sole_pitch(seg.t1 - 1e-9), plan.sole_pitch(seg.t1 + 1e-9)
+        assert before[:2] == pytest.approx(after[:2], abs=1e-6)
+
+
+def test_a_foot_that_cannot_meet_the_ball_is_flagged():
+    """A far ball sent steeply outwards with the left foot: kept clear of the support foot, the foot passes 6 cm
+    inboard of the ball's centre — beside it at the end of the leg's reach, its corner on the ball 5 cm nearer."""
+    def plan(ball_x: float) -> KickPlan:
+        return KickPlan("left", np.array((0.0, 0.05, 0.0)), np.array((ball_x, 0.061)), 0.53, 2.0,
+                        np.array((0.05, 0.05, 0.203)), KickTiming(), 1.5, support_xy=np.array((0.0, -0.05)))
+
+    assert _plan(ball=(0.27, -0.05)).meets_ball
+    assert not plan(0.309).meets_ball and plan(0.26).meets_ball
 
 
 FEET = {"left": np.array((0.0, 0.05)), "right": np.array((0.0, -0.05))}
@@ -281,3 +315,21 @@ def test_batched_trajectory_samples_equal_the_reference_at_each_time():
         ref = plan.foot_reference(float(t))
         np.testing.assert_allclose(p, ref[0], atol=1e-12)
         assert yaw == pytest.approx(ref[3], abs=1e-12)
+
+
+def test_a_kick_whose_foot_cannot_meet_the_ball_swings_gently():
+    """The plan search keeps the kick but caps its strike speed at MISS_STRIKE_SPEED where the foot cannot meet the
+    ball; a ball it meets gets the calibration's strike speed for the distance."""
+    from nao_kick.controllers.kick_search import MISS_STRIKE_SPEED, PlanRequest
+    from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
+    controller = WboscKickController(env.robot_spec, WboscConfig())
+    obs, _ = env.reset(seed=0)
+    controller.reset(obs)
+    command = np.array((math.cos(0.53), math.sin(0.53), 3.0))
+    far = controller.search.plan(PlanRequest(np.array((0.309, 0.061)), command, foot="left"), controller.pose)[1]
+    near = controller.search.plan(PlanRequest(np.array((0.26, 0.061)), command, foot="left"), controller.pose)[1]
+    assert not far.meets_ball and far.foot_speed == pytest.approx(MISS_STRIKE_SPEED)
+    assert near.meets_ball and near.foot_speed > MISS_STRIKE_SPEED + 0.2
+    env.close()

@@ -221,6 +221,7 @@ def test_compiled_cycle_references_equal_the_python_references(kick):
     assert (abs(ctrl.plan.direction) > 0.2) == kick.startswith("turned")
     sides = ("left", "right")
     phases = set()
+    pitched = False
     for t in np.arange(0.0, ctrl.plan.t_done + 0.3, 0.002):
         python, mirror = ctrl.references(float(t)), ctrl.cycle.references(float(t))
         phases.add((python.single, python.swinging, python.stance, python.foot))
@@ -234,7 +235,11 @@ def test_compiled_cycle_references_equal_the_python_references(kick):
             for got, want in ((mirror.p, python.p), (mirror.v, python.v), (mirror.a, python.a)):
                 np.testing.assert_allclose(got, want, atol=1e-9)
             assert (mirror.yaw, mirror.yaw_rate) == pytest.approx((python.yaw, python.yaw_rate), abs=1e-12)
+        assert (mirror.pitch, mirror.pitch_rate, mirror.pitch_acceleration) == pytest.approx(
+            (python.pitch, python.pitch_rate, python.pitch_acceleration), abs=1e-9)
+        pitched |= abs(python.pitch) > 0.1
         assert mirror.torso_pitch == pytest.approx(python.torso_pitch, abs=1e-12)
+    assert pitched  # the kick sole's pitch reference was compared where it is not 0
     # every stage was compared: double support, the kick foot lifted, swinging, and the stepping foot if any
     assert {(False, False), (True, False), (True, True)} <= {p[:2] for p in phases}
     if ctrl.step is not None:

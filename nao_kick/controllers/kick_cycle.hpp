@@ -20,10 +20,11 @@ namespace nao_kick {
 using Vec2 = Eigen::Vector2d;
 using Coefficients = Eigen::Matrix<double, 4, 3>;  // rows p0, h·v0, p1, h·v1 of a cubic Hermite segment
 using SegmentSpec = std::tuple<double, double, Coefficients>;  // (t0, t1, coefficients)
+using PitchSegmentSpec = std::tuple<double, double, Eigen::Vector4d>;  // a 1-D segment (the sole's pitch [rad])
 // compiled.kick_spec: (foot, t_start, t_lift, t_retracted, t_strike, t_through, t_wrapped, t_recovered, t_landed,
-// t_placed, shift, unshift, direction, sole_start, ball_xy, segments)
+// t_placed, shift, unshift, direction, sole_start, ball_xy, segments, pitch_segments)
 using KickSpec = std::tuple<int, double, double, double, double, double, double, double, double, double, double,
-                            double, double, Vec3, Vec2, std::vector<SegmentSpec>>;
+                            double, double, Vec3, Vec2, std::vector<SegmentSpec>, std::vector<PitchSegmentSpec>>;
 // compiled.step_spec: (foot, t_start, t_lift, t_apex, t_landed, t_done, shift, start, end, segments)
 using StepSpec = std::tuple<int, double, double, double, double, double, double, Vec3, Vec3, std::vector<SegmentSpec>>;
 
@@ -147,6 +148,24 @@ struct Kick {  // the cycle's part of a KickPlan
   double t_start = 0, t_retracted = 0, t_strike = 0, t_through = 0, t_wrapped = 0, t_recovered = 0, t_landed = 0,
          shift = 0, unshift = 0;
   Vec2 ball_xy = Vec2::Zero();
+  std::vector<PitchSegmentSpec> pitch;  // KickPlan.pitch_segments, over [t_lift, t_recovered)
+
+  // KickPlan.sole_pitch: the kick sole's pitch [rad] (toe down +), its rate [rad/s] and acceleration [rad/s²] at t
+  void sole_pitch(double t, double& angle, double& rate, double& acceleration) const {
+    angle = rate = acceleration = 0.0;
+    if (pitch.empty() || t < motion.t_lift || t >= t_recovered) return;
+    const PitchSegmentSpec* seg = &pitch.back();
+    for (const auto& candidate : pitch)
+      if (t < std::get<1>(candidate)) {
+        seg = &candidate;
+        break;
+      }
+    const auto& [t0, t1, c] = *seg;
+    const double h = t1 - t0, s = clamp01((t - t0) / h), s2 = s * s, s3 = s2 * s;
+    angle = Eigen::Vector4d(2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2).dot(c);
+    rate = Eigen::Vector4d(6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s, 3 * s2 - 2 * s).dot(c) / h;
+    acceleration = Eigen::Vector4d(12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2).dot(c) / (h * h);
+  }
 
   double support_weight(double t) const {  // KickPlan.support_weight
     if (t < motion.t_lift) return smoothstep((t - t_start) / shift);
@@ -171,6 +190,7 @@ struct CycleReferences {  // what the plans ask of one cycle (WboscKickControlle
   Vec3 p = Vec3::Zero(), v = Vec3::Zero(), a = Vec3::Zero();
   double yaw = 0, yaw_rate = 0;
   double torso_pitch = 0;  // [rad] forward +
+  double pitch = 0, pitch_rate = 0, pitch_acceleration = 0;  // the kick sole's (Kick::sole_pitch), 0 while stepping
 };
 
 class KickCycle {
@@ -196,7 +216,7 @@ class KickCycle {
 
   void set_plan(const KickSpec& kick, const std::optional<StepSpec>& step) {
     const auto& [foot, t_start, t_lift, t_retracted, t_strike, t_through, t_wrapped, t_recovered, t_landed, t_placed,
-                 shift, unshift, direction, sole_start, ball_xy, segments] = kick;
+                 shift, unshift, direction, sole_start, ball_xy, segments, pitch_segments] = kick;
     kick_.motion = foot_motion(foot, t_lift, t_placed, sole_start, segments);
     kick_.motion.turns = true;
     kick_.motion.direction = direction;
@@ -213,6 +233,7 @@ class KickCycle {
     kick_.shift = shift;
     kick_.unshift = unshift;
     kick_.ball_xy = ball_xy;
+    kick_.pitch = pitch_segments;
     step_.reset();
     if (step) {
       const auto& [s_foot, s_start, s_lift, s_apex, s_landed, s_done, s_shift, start, end, s_segments] = *step;
@@ -248,6 +269,7 @@ class KickCycle {
     r.foot = motion.foot;
     if (r.single) motion.reference(t, r.p, r.v, r.a, r.yaw, r.yaw_rate);
     if (!stepping) {
+      kick_.sole_pitch(t, r.pitch, r.pitch_rate, r.pitch_acceleration);
       r.striking = 0.5 * (kick_.t_retracted + kick_.t_strike) <= t && t < kick_.t_through;
       const double lean = c_.torso_lean;
       r.torso_pitch = t < kick_.t_strike
@@ -384,12 +406,16 @@ class KickCycle {
     }
     std::vector<TaskSpec> tasks = upper;
     if (r.single) {
-      VectorXd v_ref(6), a_ref = VectorXd::Zero(6);
-      v_ref << r.v, 0.0, 0.0, r.yaw_rate;
-      a_ref.head<3>() = r.a;
+      // the sole turned by the yaw, then pitched about its own y axis y' = (−sin yaw, cos yaw, 0)
+      const double c = std::cos(r.yaw), s = std::sin(r.yaw);
+      VectorXd v_ref(6), a_ref(6);
+      v_ref << r.v, -s * r.pitch_rate, c * r.pitch_rate, r.yaw_rate;
+      a_ref << r.a, -s * r.pitch_acceleration - c * r.pitch_rate * r.yaw_rate,
+          c * r.pitch_acceleration - s * r.pitch_rate * r.yaw_rate, 0.0;
       const TaskSpec kick(kFrame, c_.soles[r.foot], std::vector<int>{0, 1, 2, 3, 4, 5},
                           r.striking ? c_.strike_kp : c_.kick_kp, r.striking ? c_.strike_kd : c_.kick_kd,
-                          VectorXd(r.p), yaw_rotation(r.yaw), v_ref, a_ref);
+                          VectorXd(r.p), Mat3(yaw_rotation(r.yaw) * pin::rpy::rpyToMatrix(0.0, r.pitch, 0.0)), v_ref,
+                          a_ref);
       tasks.clear();
       if (c_.torso && c_.torso_below_kick) {  // [balance,] kick, torso — or kick[, balance], torso
         const std::vector<TaskSpec> lead(upper.begin(), upper.end() - 1);

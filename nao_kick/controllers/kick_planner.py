@@ -7,8 +7,10 @@ along the target direction, from ``PRE_CONTACT`` before the ball to ``FOLLOW_THR
 
 The trajectory is piecewise cubic Hermite through key poses (continuous position and velocity). The front
 face of the kick foot meets the ball on the side opposite the target during the strike, so the contact
-speed does not depend on exactly when the (lagging) foot arrives. The strike speed comes from the kick
-calibration (``KickCalibration``: measured rest distance vs strike speed) for the commanded distance.
+speed does not depend on exactly when the (lagging) foot arrives. The sole's pitch has a reference of its
+own (``sole_pitch``): toe down while the foot is drawn back, turning back through the swing (``WINDUP_PITCH``).
+The strike speed comes from the kick calibration (``KickCalibration``: measured rest distance vs strike speed)
+for the commanded distance; a kick whose foot cannot meet the ball (``meets_ball``) swings gently.
 The plan is remade when the ball estimate moves before the foot lifts. Contact points the leg cannot reach
 are pulled back into reach, and ``reachable`` is False when the kick foot cannot keep clear of the support
 foot either.
@@ -16,6 +18,7 @@ foot either.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -32,11 +35,21 @@ RETRACT_HEIGHT = 0.045  # [m] sole height when drawn back
 PRE_CONTACT = 0.04  # [m] the strike starts this far before the contact point
 FOLLOW_THROUGH = 0.05  # [m] the strike goes on this far past the contact point
 REPLAN_DISTANCE = 0.02  # [m] ball estimate change that triggers a new plan before the foot lifts
+CORNER_REACH_MARGIN = 0.06  # [m] see KickPlan.meets_ball (misses: 1–5 cm short of the reach, hits: 7+ cm)
 FACE_HALF_WIDTH = 0.026  # [m] half-width of the face the ball may touch (the upper box's 0.036, 10 mm edges)
 FEET_GAP = 0.008  # [m] the least gap between the soles' footprints while the kick foot is in the air
 CLEARANCE_SAMPLES = 60  # trajectory samples checked for the feet's clearance
 OUTBOARD_STEP, MAX_OUTBOARD_STEPS = 0.005, 8  # [m] key poses move outboard in these steps, at most 4 cm
 PRESS_DEPTH = 0.005  # [m] the put-down reference ends this far below the ground (as a support step's)
+# The kick sole's pitch reference (toe down +). With the sole held flat the hip's swing tipped the foot toe up
+# faster than the ankle turned it back: it met the ball 17° (v5) / 21° (v6) toe up, with the sole's lower front
+# edge (noise none, nominal spot, 1.2 m/s plan). So the sole turns toe down while the foot is drawn back and the
+# reference turns it back during the swing, still toe down at contact: the foot then meets the ball 4–12° toe up
+# and the ball leaves faster, at v6 above all (README, "The toe-down strike", with the measurements).
+WINDUP_PITCH = 0.3  # [rad] at the end of the retraction
+CONTACT_PITCH = 0.15  # [rad] at contact
+PITCH_RATE_SHARE = 1.5  # the pitch rate at contact, in units of −WINDUP_PITCH / (t_contact − t_retracted)
+WRAP_PITCH_SHARE = 0.5  # the wrap-up ends at CONTACT_PITCH + this share of (the contact rate × its duration / 2)
 
 
 @dataclass(frozen=True)
@@ -133,6 +146,12 @@ class KickPlan:
         self.in_reach = bool(np.hypot(*(contact - hip[:2])) <= max_horizontal)
         contact = into_reach(contact)
         self.contact = contact
+        # whether the foot meets the ball at all: the ball centre ahead of the sole's width, or, ahead of its corner,
+        # with the contact short of the leg's reach (at the end of its reach the lagging foot falls short and its
+        # corner passes beside the ball: such kicks did not touch it)
+        lateral = touch_offset(foot, ball_xy, direction, contact) - nao.SOLE_CENTER_Y_OUTBOARD
+        self.meets_ball = bool(abs(lateral) <= nao.SOLE_SIZE[1] / 2
+                               or np.hypot(*(contact - hip[:2])) <= max_horizontal - CORNER_REACH_MARGIN)
         through = contact + reach_along(contact, FOLLOW_THROUGH) * d  # cut short where the leg ends
         T, v = timing, foot_speed
         self.t_lift = t_start + T.shift
@@ -158,6 +177,7 @@ class KickPlan:
             "landing": start - np.array((0.0, 0.0, PRESS_DEPTH)),
         }
         self._build_segments()
+        self.pitch_segments = self._pitch_segments()
         # the foot turns while it moves: push the retract and stop poses outboard until the whole path keeps
         # the kick footprint clear of the support sole (the strike line itself was chosen clear)
         side = 1.0 if foot == "left" else -1.0
@@ -181,6 +201,26 @@ class KickPlan:
             HermiteSegment(self.t_recovered, self.t_landed, k["above"], k["landing"], zero, zero),
             HermiteSegment(self.t_landed, self.t_placed, k["landing"], k["landing"], zero, zero),
         ]
+
+    def _pitch_segments(self) -> list[HermiteSegment]:
+        """The sole's pitch reference (1-D segments [rad]; module constants): toe down while the foot is drawn back,
+        turning back during the swing and on through the contact, flat again at the end of the recovery."""
+        t_lift, t_back, t_contact, t_wrapped = self.t_lift, self.t_retracted, self.t_contact, self.t_wrapped
+        rate = -PITCH_RATE_SHARE * WINDUP_PITCH / (t_contact - t_back)  # [rad/s] at contact
+        wrapped = CONTACT_PITCH + WRAP_PITCH_SHARE * rate * (t_wrapped - t_contact) / 2
+        knots = ((t_lift, 0.0, 0.0), (t_back, WINDUP_PITCH, 0.0), (t_contact, CONTACT_PITCH, rate),
+                 (t_wrapped, wrapped, 0.0), (self.t_recovered, 0.0, 0.0))
+        return [HermiteSegment(t0, t1, np.array((p0,)), np.array((p1,)), np.array((v0,)), np.array((v1,)))
+                for (t0, p0, v0), (t1, p1, v1) in itertools.pairwise(knots)]
+
+    def sole_pitch(self, t: float) -> tuple[float, float, float]:
+        """The kick sole's pitch reference at t [s]: pitch [rad] (toe down +, about the sole's own y axis), its
+        rate [rad/s] and acceleration [rad/s²]; 0 outside [t_lift, t_recovered)."""
+        if t < self.t_lift or t >= self.t_recovered:
+            return 0.0, 0.0, 0.0
+        seg = next(seg for seg in self.pitch_segments if t < seg.t1)
+        p, v, a = seg.evaluate(t)
+        return float(p[0]), float(v[0]), float(a[0])
 
     def _worst_clearance(self, support_xy: np.ndarray) -> tuple[float, float]:
         """(time, clearance [m]) of the closest approach of the kick footprint to the support sole."""

@@ -29,6 +29,10 @@ DIRECTION_STEP_DEG = 2.0  # [deg] steps of that search
 SMALL_TURN_DEG = 4.0  # [deg] the most a kick after a support step turns from the commanded direction
 FIT_TOLERANCE = 0.004  # [m] a kick fits if its feet come this much closer than FEET_GAP at most
 STRENGTH_MARGIN = 1.1  # a kick is planned from where the calibration's strongest kick goes this much farther
+# A kick whose foot cannot meet the ball (KickPlan.meets_ball: a far ball sent steeply outwards, the foot kept clear of
+# the support foot passes beside it) swings at this strike speed at most [m/s]: swung hard past the ball, the leg thrown
+# straight at the end of its reach, 4 of 4 such kicks fell (v1's default episodes, seeds 5200–5399, toe-down strike)
+MISS_STRIKE_SPEED = 1.0
 # Kicks sent inwards (towards the support foot's side) by more than MAX_INWARD_DEG [deg], or by more than
 # CRAMPED_TURN_DEG for a ball nearer than CRAMPED_BALL_X [m] (x from the nominal spot, after any support step) or
 # wider than WIDE_BALL_Y [m] outboard of the kick foot's nominal spot,
@@ -125,11 +129,19 @@ class KickSearch:
             return next((c for c in candidates if c[1].reachable and fits(*c[:2])),
                         next((c for c in candidates if fits(*c[:2])), candidates[0]))
 
+        def gentle(step: SupportStep | None, plan: KickPlan) -> tuple[SupportStep | None, KickPlan]:
+            """The kick, swung at ``MISS_STRIKE_SPEED`` at most if its foot cannot meet the ball."""
+            if plan.meets_ball or plan.foot_speed <= MISS_STRIKE_SPEED:
+                return step, plan
+            aimed = plan.direction + math.radians(self.aim_deg(plan.foot))  # the direction before the aim
+            return self._plan_for(pose, ball, aimed, distance, step, plan.foot, t_start,
+                                  max_speed=MISS_STRIKE_SPEED)[:2]
+
         if request.step is not None:
-            return search(request.step, turns, kept)[:2]
+            return gentle(*search(request.step, turns, kept)[:2])
         standing = search(None, turns, kept)
         if fits(*standing[:2]) and standing[2] >= STRENGTH_MARGIN * distance:
-            return standing[:2]
+            return gentle(*standing[:2])
         small = [turn for turn in turns if abs(turn) <= math.radians(SMALL_TURN_DEG) + 1e-9]
         for displacement in self.config.support_steps:
             for foot in [kept] if kept else ["left", "right"]:
@@ -138,8 +150,9 @@ class KickSearch:
                     return step, plan
         if cramped(None, standing[1]):  # no step helps: kick as far inwards as the leg can, no farther
             foot = standing[1].foot
-            return search(None, [-side_sign(foot) * math.radians(inward_limit(None, foot)) - commanded], foot)[:2]
-        return standing[:2]
+            return gentle(*search(None, [-side_sign(foot) * math.radians(inward_limit(None, foot)) - commanded],
+                                  foot)[:2])
+        return gentle(*standing[:2])
 
     def waiting_plan(self, command: np.ndarray, pose: StandingPose) -> tuple[None, KickPlan]:
         """One kick (no search) planned at ``LOOK_SPOT`` that waits (``WAITING_START``): what a controller whose
@@ -155,12 +168,14 @@ class KickSearch:
 
     def _plan_for(self, pose: StandingPose, ball: np.ndarray, direction: float, distance: float,
                   step_xy: tuple[float, float] | SupportStep | None, foot: str | None,
-                  t_start: float, waiting: bool = False) -> tuple[SupportStep | None, KickPlan, float]:
+                  t_start: float, waiting: bool = False, max_speed: float = math.inf
+                  ) -> tuple[SupportStep | None, KickPlan, float]:
         """The kick with ``foot`` (None: the one ``choose_foot`` picks) after the support foot has stepped
         ``step_xy`` (forward, outward [m]; a ``SupportStep``: that step; None: no step), starting at plan time
         ``t_start`` [s] (a new step's start, or the kick's), and the calibration's strongest kick [m] from there.
         ``waiting``: a plan that waits and is replaced before it starts — in the control cycle, so made cheaply:
-        its path is not pushed clear of the support foot, its strength not looked up (NaN)."""
+        its path is not pushed clear of the support foot, its strength not looked up (NaN). ``max_speed`` [m/s] caps
+        the strike speed."""
         feet = {side: p[:2].copy() for side, p in pose.feet.items()}
         foot = foot or choose_foot(ball, direction, feet)
         support = other_foot(foot)
@@ -171,8 +186,8 @@ class KickSearch:
             step = SupportStep(support, pose.feet[support], shift, self.config.step_timing, t_start)
         shift = np.zeros(2) if step is None else step.displacement
         ball_offset = float(ball[0] - shift[0] - NOMINAL_SPOT_X)  # the ball as the calibration sees it
-        speed = (self.config.strike_speed if self.config.strike_speed is not None
-                 else self.calibration.strike_speed(distance, ball_offset))
+        speed = min(self.config.strike_speed if self.config.strike_speed is not None
+                    else self.calibration.strike_speed(distance, ball_offset), max_speed)
         direction -= math.radians(self.aim_deg(foot))
         hip = pose.hips_on_one_leg[foot] + np.array((*shift, 0.0))  # the hip follows the support foot
         plan = KickPlan(foot, pose.feet[foot], ball, direction, distance, hip, self.config.timing, speed,

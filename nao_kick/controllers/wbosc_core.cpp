@@ -122,7 +122,10 @@ PYBIND11_MODULE(_wbosc_core, m) {
       .def_readonly("a", &CycleReferences::a)
       .def_readonly("yaw", &CycleReferences::yaw)
       .def_readonly("yaw_rate", &CycleReferences::yaw_rate)
-      .def_readonly("torso_pitch", &CycleReferences::torso_pitch);
+      .def_readonly("torso_pitch", &CycleReferences::torso_pitch)
+      .def_readonly("pitch", &CycleReferences::pitch)
+      .def_readonly("pitch_rate", &CycleReferences::pitch_rate)
+      .def_readonly("pitch_acceleration", &CycleReferences::pitch_acceleration);
   py::class_<KickCycle>(m, "KickCycle")
       .def(py::init<NaoCore&, CycleConfig>(), py::arg("core"), py::arg("config"), py::keep_alive<1, 2>())
       .def("reset", &KickCycle::reset, py::arg("left_xy"), py::arg("right_xy"), py::arg("com_height"))

@@ -87,6 +87,9 @@ class CycleReferences:
     yaw: float  # [rad]
     yaw_rate: float  # [rad/s]
     torso_pitch: float  # [rad] the torso-upright task's pitch (forward +)
+    pitch: float = 0.0  # [rad] the kick sole's pitch (toe down +; KickPlan.sole_pitch), 0 while stepping
+    pitch_rate: float = 0.0  # [rad/s]
+    pitch_acceleration: float = 0.0  # [rad/s²]
 
 
 @dataclass(frozen=True)
@@ -463,7 +466,8 @@ class WboscKickController:
         striking = not stepping and 0.5 * (plan.t_retracted + plan.t_strike) <= t < plan.t_through
         return CycleReferences(self._stance_foot(t), single, plan.phase(t) in SWING_PHASES, striking, feet, com_xy,
                                crouch, motion.foot, p, v, a, yaw, yaw_rate,
-                               0.0 if stepping else self._torso_pitch(t))
+                               0.0 if stepping else self._torso_pitch(t),
+                               *((0.0, 0.0, 0.0) if stepping else plan.sole_pitch(t)))
 
     def _torso_pitch(self, t: float) -> float:
         """The torso's pitch reference [rad] at plan time t: leaning forward (``torso_lean``) from the kick's
@@ -505,8 +509,13 @@ class WboscKickController:
             task = self.kick_tasks[r.foot]
             task.kp, task.kd = self.config.strike_gains if r.striking and self.config.strike_gains \
                 else self.config.kick_gains
-            task.set_target(r.p, pin.rpy.rpyToMatrix(0.0, 0.0, r.yaw), np.concatenate((r.v, (0.0, 0.0, r.yaw_rate))),
-                            np.concatenate((r.a, np.zeros(3))))
+            # the sole turned by the yaw, then pitched about its own y axis y' = (−sin yaw, cos yaw, 0)
+            c, s = math.cos(r.yaw), math.sin(r.yaw)
+            omega = (-s * r.pitch_rate, c * r.pitch_rate, r.yaw_rate)
+            omega_dot = (-s * r.pitch_acceleration - c * r.pitch_rate * r.yaw_rate,
+                         c * r.pitch_acceleration - s * r.pitch_rate * r.yaw_rate, 0.0)
+            task.set_target(r.p, pin.rpy.rpyToMatrix(0.0, r.pitch, r.yaw), np.concatenate((r.v, omega)),
+                            np.concatenate((r.a, omega_dot)))
             if self.torso is not None and self.config.torso_below_kick:
                 lead = upper[:-1]  # balance, if on
                 tasks = [*lead, task, self.torso] if self.config.balance_first else [task, *lead, self.torso]
