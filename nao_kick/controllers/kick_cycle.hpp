@@ -12,6 +12,9 @@
 
 #include <array>
 #include <optional>
+#include <tuple>
+#include <type_traits>
+#include <vector>
 
 #include "wbosc_core.hpp"
 
@@ -33,6 +36,25 @@ inline double clamp01(double s) { return std::min(std::max(s, 0.0), 1.0); }
 inline double smoothstep(double s) {  // kick_planner.smoothstep
   s = clamp01(s);
   return s * s * (3 - 2 * s);
+}
+
+// The value, first and second derivative at t of the cubic Hermite segment covering t (the last one past the end)
+// among `segments` (t0, t1, coefficients: rows p0, h·v0, p1, h·v1): rows of a 3 × columns matrix.
+template <class Spec>
+auto hermite_at(const std::vector<Spec>& segments, double t) {
+  const Spec* seg = &segments.back();
+  for (const auto& candidate : segments)
+    if (t < std::get<1>(candidate)) {
+      seg = &candidate;
+      break;
+    }
+  const auto& [t0, t1, c] = *seg;
+  const double h = t1 - t0, s = clamp01((t - t0) / h), s2 = s * s, s3 = s2 * s;
+  Eigen::Matrix<double, 3, 4> basis;
+  basis << 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2,
+      (6 * s2 - 6 * s) / h, (3 * s2 - 4 * s + 1) / h, (-6 * s2 + 6 * s) / h, (3 * s2 - 2 * s) / h,
+      (12 * s - 6) / (h * h), (6 * s - 4) / (h * h), (-12 * s + 6) / (h * h), (6 * s - 2) / (h * h);
+  return Eigen::Matrix<double, 3, std::decay_t<decltype(c)>::ColsAtCompileTime>(basis * c);
 }
 
 // The controller's constants, filled in by WboscKickController (wbosc_kick.py) from its config and the model.
@@ -94,19 +116,7 @@ struct FootMotion {
       a.setZero();
       return;
     }
-    const SegmentSpec* seg = &segments.back();
-    for (const auto& candidate : segments)
-      if (t < std::get<1>(candidate)) {
-        seg = &candidate;
-        break;
-      }
-    const auto& [t0, t1, c] = *seg;
-    const double h = t1 - t0, s = clamp01((t - t0) / h), s2 = s * s, s3 = s2 * s;
-    Eigen::Matrix<double, 3, 4> basis;
-    basis << 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2,
-        (6 * s2 - 6 * s) / h, (3 * s2 - 4 * s + 1) / h, (-6 * s2 + 6 * s) / h, (3 * s2 - 2 * s) / h,
-        (12 * s - 6) / (h * h), (6 * s - 4) / (h * h), (-12 * s + 6) / (h * h), (6 * s - 2) / (h * h);
-    const Mat3 pva = basis * c;
+    const Mat3 pva = hermite_at(segments, t);
     p = pva.row(0).transpose();
     v = pva.row(1).transpose();
     a = pva.row(2).transpose();
@@ -154,17 +164,10 @@ struct Kick {  // the cycle's part of a KickPlan
   void sole_pitch(double t, double& angle, double& rate, double& acceleration) const {
     angle = rate = acceleration = 0.0;
     if (pitch.empty() || t < motion.t_lift || t >= t_recovered) return;
-    const PitchSegmentSpec* seg = &pitch.back();
-    for (const auto& candidate : pitch)
-      if (t < std::get<1>(candidate)) {
-        seg = &candidate;
-        break;
-      }
-    const auto& [t0, t1, c] = *seg;
-    const double h = t1 - t0, s = clamp01((t - t0) / h), s2 = s * s, s3 = s2 * s;
-    angle = Eigen::Vector4d(2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2).dot(c);
-    rate = Eigen::Vector4d(6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s, 3 * s2 - 2 * s).dot(c) / h;
-    acceleration = Eigen::Vector4d(12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2).dot(c) / (h * h);
+    const Eigen::Vector3d pva = hermite_at(pitch, t);
+    angle = pva(0);
+    rate = pva(1);
+    acceleration = pva(2);
   }
 
   double support_weight(double t) const {  // KickPlan.support_weight
