@@ -3,6 +3,8 @@ inline and in a planner process, re-plans that come too late dropped, failures r
 
 from __future__ import annotations
 
+import signal
+
 import numpy as np
 import pytest
 
@@ -137,6 +139,9 @@ def test_a_controller_whose_planner_process_dies_keeps_commanding():
     controller = WboscKickController(env.robot_spec, planner=planner)
     try:
         obs, _ = env.reset(seed=5000)
+        # stopped first, the process cannot answer the first sight's search before it dies (a loaded machine gave it
+        # the ≈ 10 ms it needs between the request and the kill)
+        planner._process.send_signal(signal.SIGSTOP)
         controller.reset(obs)  # the first sight's search is in flight
         planner._process.kill()
         planner._process.wait()
