@@ -10,7 +10,7 @@ import pytest
 from nao_kick.env.ball import rest_position, speed_for_distance
 from nao_kick.env.kick_metrics import KickTracker
 from nao_kick.env.scenario import KickScenario, KickTask
-from nao_kick.eval.metrics import aggregate, wilson_interval
+from nao_kick.eval.metrics import aggregate, missed_clauses, wilson_interval
 
 
 def _tracker(direction_deg=0.0, distance=2.0):
@@ -60,7 +60,8 @@ def test_touches_are_debounced_and_a_second_touch_voids():
 
 
 def _row(success, fell, direction, speed, contact_time, contacts, moved=True, peak=8.0, final=2.0, rest=0.3):
-    return {"is_success": success, "fell": fell, "direction_error_deg": direction, "ball_speed_mps": speed,
+    return {"is_success": success, "fell": fell, "direction_error_deg": direction, "direction_offset_deg": -direction,
+            "target_distance_m": 2.0, "ball_speed_mps": speed,
             "time_to_contact_s": contact_time, "ball_contacts": contacts, "ball_moved": moved,
             "rest_distance_to_target_m": rest, "peak_tilt_deg": peak, "final_tilt_deg": final,
             "physics_error": False}
@@ -80,8 +81,34 @@ def test_aggregate():
     assert agg["peak_tilt_deg_median"] == 8.0 and agg["final_tilt_deg_median"] == 2.0
     low, high = agg["success_rate_ci95"]
     assert low < 1 / 3 < high
+    # the clauses missed: the fall misses all (no direction, 2 m from the target, untouched, tilted); the third
+    # kick's direction (6°) and rest point (0.5 m ≤ 25 % of 2 m) pass, its second touch does not
+    assert agg["missed_one_touch_rate"] == pytest.approx(2 / 3)
+    for clause in ("direction", "distance", "standing", "peak_tilt", "final_tilt"):
+        assert agg[f"missed_{clause}_rate"] == pytest.approx(1 / 3)
     with pytest.raises(ValueError):
         aggregate([])
+
+
+def test_the_missed_clauses_are_the_success_rule():
+    """A row misses no clause exactly when the tracker called it a success, and misses those its values break."""
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        distance = rng.uniform(1.0, 4.0)
+        tr = _tracker(0.0, distance)
+        for k in range(int(rng.integers(0, 3))):
+            tr.update(0.2 * (k + 1), True, np.zeros(2), tilt=rng.uniform(0.0, 30.0))
+        tr.update(2.0, False, np.zeros(2), tilt=rng.uniform(0.0, 14.0))
+        angle = np.deg2rad(rng.uniform(-15.0, 15.0))
+        fell = bool(rng.random() < 0.1)
+        m = tr.metrics(distance * rng.uniform(0.6, 1.4) * np.array((np.cos(angle), np.sin(angle))), fell)
+        missed = missed_clauses({**m, "target_distance_m": distance})
+        assert (not missed) is m["is_success"]
+        assert ("direction" in missed) is (m["direction_error_deg"] > 10.0)
+        assert ("distance" in missed) is (m["rest_distance_to_target_m"] > 0.25 * distance)
+        assert ("one_touch" in missed) is (m["ball_contacts"] != 1) and ("standing" in missed) is fell
+        assert ("peak_tilt" in missed) is (m["peak_tilt_deg"] > 25.0)
+        assert ("final_tilt" in missed) is (m["final_tilt_deg"] > 10.0)
 
 
 @pytest.mark.parametrize(("successes", "n", "low", "high"), [(0, 10, 0.0, 0.2775), (10, 10, 0.7225, 1.0),

@@ -31,6 +31,18 @@ METRIC_KEYS = ("is_success", "direction_error_deg", "direction_offset_deg", "bal
                "ball_moved", "peak_tilt_deg", "final_tilt_deg")
 
 
+SUCCESS_CLAUSES = ("direction", "distance", "one_touch", "standing", "peak_tilt", "final_tilt")  # v1's rule, in order
+
+
+def success_checks(direction_offset_deg: float, rest_distance_to_target_m: float, target_distance_m: float,
+                   ball_contacts: int, fell: bool, peak_tilt_deg: float, final_tilt_deg: float) -> tuple[bool, ...]:
+    """v1's success rule clause by clause (``SUCCESS_CLAUSES``' order), each True where the episode meets it; a
+    success meets all. NaN (a ball that did not move has no direction) meets nothing it is compared in."""
+    return (abs(direction_offset_deg) <= DIRECTION_TOLERANCE_DEG,
+            rest_distance_to_target_m <= DISTANCE_TOLERANCE * target_distance_m,
+            ball_contacts == 1, not fell, peak_tilt_deg <= PEAK_TILT_DEG, final_tilt_deg <= FINAL_TILT_DEG)
+
+
 def tilt_deg(up_z: float) -> float:
     """Angle [deg] between the torso's z axis and the vertical, from that axis' vertical component ``up_z``
     (R[2, 2] of the world-from-torso rotation; 1 upright)."""
@@ -99,10 +111,8 @@ class KickTracker:
         else:
             direction_offset = math.nan
         rest_to_target = self.rest_to_target((rx, ry))
-        success = (abs(direction_offset) <= DIRECTION_TOLERANCE_DEG  # False for NaN
-                   and rest_to_target <= DISTANCE_TOLERANCE * self.task.distance
-                   and not fell and self.contacts == 1
-                   and self.peak_tilt <= PEAK_TILT_DEG and self.tilt <= FINAL_TILT_DEG)
+        success = all(success_checks(direction_offset, rest_to_target, self.task.distance, self.contacts, fell,
+                                     self.peak_tilt, self.tilt))
         return {
             "is_success": bool(success),
             "direction_error_deg": abs(direction_offset),

@@ -5,11 +5,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from nao_kick.env.kick_metrics import SUCCESS_CLAUSES, success_checks
+
 WILSON_Z = 1.959963984540054  # the two-sided 95 % normal quantile
 AGGREGATE_KEYS = ("episodes", "success_rate", "success_rate_ci95", "fall_rate", "fall_rate_ci95",
                   "direction_error_deg_median", "direction_error_deg_p90", "rest_distance_to_target_m_median",
                   "ball_speed_mps_median", "time_to_contact_s_median", "peak_tilt_deg_median",
-                  "final_tilt_deg_median", "physics_error_rate")
+                  "final_tilt_deg_median", "physics_error_rate", *(f"missed_{c}_rate" for c in SUCCESS_CLAUSES))
 
 
 def wilson_interval(successes: int, n: int, z: float = WILSON_Z) -> tuple[float, float]:
@@ -34,10 +36,23 @@ def _quantile(values: Sequence[float], q: float) -> float:
     return finite[low] + (position - low) * (finite[high] - finite[low])
 
 
+def _number(value: float | None) -> float:
+    return math.nan if value is None else float(value)  # records write NaN as null
+
+
+def missed_clauses(row: dict) -> list[str]:
+    """The clauses of v1's success rule (``SUCCESS_CLAUSES``) an episode's row misses; none for a success."""
+    checks = success_checks(_number(row["direction_offset_deg"]), _number(row["rest_distance_to_target_m"]),
+                            row["target_distance_m"], row["ball_contacts"], row["fell"],
+                            _number(row["peak_tilt_deg"]), _number(row["final_tilt_deg"]))
+    return [clause for clause, met in zip(SUCCESS_CLAUSES, checks, strict=True) if not met]
+
+
 def aggregate(rows: Sequence[dict]) -> dict[str, float | int | list[float]]:
     """Rates over all episodes (with Wilson 95 % intervals); medians over the episodes where the metric is
     defined (NaN elsewhere): direction error and rest distance over balls that moved, ball speed and time to
-    contact over touched balls, tilts over all episodes. NaN when no episode qualifies."""
+    contact over touched balls, tilts over all episodes. NaN when no episode qualifies. ``missed_<clause>_rate``:
+    the share of the episodes that miss that clause of the success rule (a failed episode may miss several)."""
     n = len(rows)
     if n == 0:
         raise ValueError("aggregate() needs at least one episode")
@@ -45,6 +60,7 @@ def aggregate(rows: Sequence[dict]) -> dict[str, float | int | list[float]]:
     falls = sum(bool(r["fell"]) for r in rows)
     moved = [r for r in rows if r.get("ball_moved")]
     touched = [r for r in rows if r["ball_contacts"] > 0]
+    misses = [missed_clauses(r) for r in rows]
     return {
         "episodes": n,
         "success_rate": successes / n,
@@ -59,4 +75,5 @@ def aggregate(rows: Sequence[dict]) -> dict[str, float | int | list[float]]:
         "peak_tilt_deg_median": _quantile([r["peak_tilt_deg"] for r in rows], 0.5),
         "final_tilt_deg_median": _quantile([r["final_tilt_deg"] for r in rows], 0.5),
         "physics_error_rate": sum(bool(r.get("physics_error")) for r in rows) / n,
+        **{f"missed_{clause}_rate": sum(clause in missed for missed in misses) / n for clause in SUCCESS_CLAUSES},
     }
