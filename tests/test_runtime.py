@@ -137,6 +137,36 @@ def test_fuzzed_packets_never_crash_the_runtime_nor_leave_the_limits(bundle, dat
         assert np.all((s >= 0.0) & (s <= 1.0))
 
 
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from([k for k, _ in SENSOR_KEYS] + ["Touch", "Ball", "KickCommand", "Episode"]),
+       st.one_of(st.none(), _arrays, _numbers), st.booleans())
+def test_the_fast_packet_parse_gives_the_checked_parse_frame(key, value, drop):
+    """``parse_sensors`` converts a packet of plain floats at once (``_parse_plain``) and checks anything else key by
+    key (``_parse_checked``): on a good packet with one key changed or dropped, the fast path either declines or
+    gives the checked path's frame, and declines wherever the checked path refuses the packet."""
+    from nao_kick.deploy.lola import MalformedPacketError, _parse_checked, _parse_plain
+
+    data = msgpack.unpackb(pack_sensors(np.linspace(-1.0, 1.0, PACKET_SIZE), np.ones(25), chest_button=True,
+                                        ball=np.array((0.2, 0.05, 0.0, 0.0, 1.0)), command=np.array((1.0, 0.0, 2.0)),
+                                        episode=3))
+    assert _parse_plain(data) is not None  # the common packet takes the fast path
+    if drop:
+        data.pop(key)
+    else:
+        data[key] = value
+    fast = _parse_plain(data)
+    try:
+        checked = _parse_checked(data)
+    except MalformedPacketError:
+        assert fast is None
+        return
+    if fast is not None:
+        assert np.array_equal(fast.packet, checked.packet) and fast.chest_button == checked.chest_button
+        assert fast.episode == checked.episode
+        for a, b in ((fast.ball, checked.ball), (fast.command, checked.command)):
+            assert (a is None and b is None) or np.array_equal(a, b)
+
+
 _FUZZ_RUNTIME: dict = {}
 
 

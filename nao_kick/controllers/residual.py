@@ -19,7 +19,7 @@ import numpy as np
 
 from nao_kick.controllers.planning import Planner
 from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, WboscConfig, WboscKickController
-from nao_kick.robot.action import LOWER, UPPER, action_to_targets, targets_to_action
+from nao_kick.robot.action import LOWER, UPPER, action_to_targets, clamp, targets_to_action
 from nao_kick.robot.lola import NUM_LOLA_JOINTS
 from nao_kick.robot.spec import RobotSpec
 
@@ -95,10 +95,10 @@ class ResidualKick:
 
     def command(self, residual: np.ndarray) -> np.ndarray:
         """The env action for this cycle: q_base + scale · residual (clipped to [−1, 1] and the joint limits)."""
-        a = np.clip(np.asarray(residual, dtype=np.float64), -1.0, 1.0)
+        a = clamp(np.asarray(residual, dtype=np.float64), -1.0, 1.0)
         if a.shape != (NUM_LOLA_JOINTS,):
             raise ValueError(f"a residual has {NUM_LOLA_JOINTS} joint entries, got shape {a.shape}")
-        q = np.clip(self._q_base + self.config.scale_rad * a, LOWER, UPPER)
+        q = clamp(self._q_base + self.config.scale_rad * a, LOWER, UPPER)
         # a joint without a correction keeps the WBOSC's command bit for bit
         return np.where(a == 0.0, self._base_action[:NUM_LOLA_JOINTS], targets_to_action(q)).astype(np.float32)
 

@@ -28,7 +28,12 @@ RECEIVE_BYTES = 4096  # per recv; packets are framed by the msgpack stream, not 
 SENSOR_KEYS = (("Position", NUM_LOLA_JOINTS), ("Gyroscope", 3), ("Accelerometer", 3), ("Angles", 2), ("FSR", 8))
 TOUCH_KEY, TOUCH_LENGTH, CHEST_BUTTON = "Touch", 14, 0  # ChestBoard_Button is Touch[0]; ≥ 0.5 is pressed
 EXTENSION_KEYS = (("Ball", 5), ("KickCommand", 3), ("Episode", 1))
+# what parse_sensors' fast path converts at once, in this order: the sensors, then the optional float keys
+_PLAIN_KEYS = (*SENSOR_KEYS, (TOUCH_KEY, TOUCH_LENGTH), *EXTENSION_KEYS[:2])
+_OPTIONAL_KEYS = {TOUCH_KEY, "Ball", "KickCommand"}
 LED_LENGTHS = {"Chest": 3, "LEar": 10, "REar": 10, "LEye": 24, "REye": 24, "LFoot": 3, "RFoot": 3, "Skull": 12}
+# a command packet's keys after Position and Stiffness, in order: the LEDs off (the chest's set per cycle), Sonar on
+_COMMAND_TAIL = {**{key: [0.0] * length for key, length in LED_LENGTHS.items()}, "Sonar": [True, True]}
 
 
 class MalformedPacketError(ValueError):
@@ -67,6 +72,43 @@ def parse_sensors(data: object) -> SensorFrame:
     """A decoded sensor packet (the msgpack map) checked and flattened; ``MalformedPacketError`` otherwise."""
     if not isinstance(data, dict):
         raise MalformedPacketError(f"a sensor packet is a map, got {type(data).__name__}")
+    frame = _parse_plain(data)
+    return frame if frame is not None else _parse_checked(data)
+
+
+def _parse_plain(data: dict) -> SensorFrame | None:
+    """The common packet, fast: every key the runtime reads a list of Python floats (what msgpack decodes LoLA's
+    float32 arrays to) of its length, ``Episode`` one int, all finite — one array conversion for them all; None for
+    anything else (``_parse_checked`` then names what is wrong). Such a packet passes ``_parse_checked`` unchanged,
+    so both give the same frame."""
+    values: list[float] = []
+    for key, length in _PLAIN_KEYS:
+        if key in _OPTIONAL_KEYS and key not in data:
+            continue
+        value = data.get(key)
+        if type(value) is not list or len(value) != length:
+            return None
+        values += value
+    episode = data.get("Episode")
+    if "Episode" in data and not (type(episode) is list and len(episode) == 1 and type(episode[0]) is int):
+        return None
+    if set(map(type, values)) != {float}:
+        return None
+    array = np.array(values)
+    if not np.isfinite(array).all():
+        return None
+    i = PACKET_SIZE
+    optional = {}
+    for key, length in _PLAIN_KEYS[len(SENSOR_KEYS):]:
+        if key in data:
+            optional[key], i = array[i:i + length], i + length
+    touch = optional.get(TOUCH_KEY)
+    return SensorFrame(array[:PACKET_SIZE], touch is not None and bool(touch[CHEST_BUTTON] >= 0.5),
+                       optional.get("Ball"), optional.get("KickCommand"), None if episode is None else episode[0])
+
+
+def _parse_checked(data: dict) -> SensorFrame:
+    """Every key checked on its own, with an error naming the first that is wrong."""
     packet = np.empty(PACKET_SIZE)
     i = 0
     for key, length in SENSOR_KEYS:
@@ -97,10 +139,9 @@ def pack_command(position: np.ndarray, stiffness: np.ndarray, chest_rgb: tuple[f
     """The command packet: ``Position`` [rad] and ``Stiffness`` [0, 1] (25, LoLA order) as float32, the chest LED
     showing the runtime's state, the other LEDs off, ``Sonar`` on."""
     f32 = np.float32
-    out = {"Position": np.asarray(position, f32).tolist(), "Stiffness": np.asarray(stiffness, f32).tolist()}
-    for key, length in LED_LENGTHS.items():
-        out[key] = [float(c) for c in chest_rgb] if key == "Chest" else [0.0] * length
-    out["Sonar"] = [True, True]
+    out = {"Position": np.asarray(position, f32).tolist(), "Stiffness": np.asarray(stiffness, f32).tolist(),
+           **_COMMAND_TAIL}
+    out["Chest"] = [float(c) for c in chest_rgb]
     return msgpack.packb(out, use_single_float=True)
 
 

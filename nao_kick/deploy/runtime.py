@@ -41,7 +41,7 @@ from nao_kick.deploy.bundle import Bundle, load_bundle
 from nao_kick.deploy.lola import RECEIVE_BYTES, SOCKET_PATH, MalformedPacketError, decode, pack_command, parse_sensors
 from nao_kick.deploy.perception import PerceptionInput
 from nao_kick.robot import nao_v5 as nao
-from nao_kick.robot.action import LOWER, UPPER, action_to_targets
+from nao_kick.robot.action import LOWER, UPPER, action_to_targets, clamp
 from nao_kick.robot.lola import LOLA_JOINTS, NUM_LOLA_JOINTS
 from nao_kick.robot.observation import ObservationBuilder
 from nao_kick.robot.spec import RobotSpec
@@ -239,14 +239,14 @@ class KickRuntime:
         if not np.isfinite(target).all():  # a broken command: hold the last one (or home)
             target = np.where(np.isfinite(target), target, self._last_target if self._last_target is not None
                               else np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS]))
-        q = np.clip(target, LOWER, UPPER)
+        q = clamp(target, LOWER, UPPER)
         if self._last_target is not None:
             step = MAX_TARGET_RATE * self.dt
-            limited = np.clip(q, self._last_target - step, self._last_target + step)
-            self.stats.rate_clamped += not np.array_equal(limited, q)
+            limited = clamp(q, self._last_target - step, self._last_target + step)
+            self.stats.rate_clamped += not (limited == q).all()  # both finite
             q = limited
         self._last_target = q
-        self._stiffness = np.clip(np.where(np.isfinite(stiffness), stiffness, 0.0), 0.0, 1.0)
+        self._stiffness = clamp(np.where(np.isfinite(stiffness), stiffness, 0.0), 0.0, 1.0)
         return q, self._stiffness
 
 

@@ -20,15 +20,20 @@ _SPAN_DOWN = HOME - LOWER
 _SPAN_CHANGE = _SPAN_UP - _SPAN_DOWN
 
 
+def clamp(values: np.ndarray, lower: np.ndarray | float, upper: np.ndarray | float) -> np.ndarray:
+    """``np.clip(values, lower, upper)`` (lower ≤ upper; NaN stays NaN) at a quarter of its cost on short arrays."""
+    return np.minimum(np.maximum(values, lower), upper)
+
+
 def action_to_targets(action: np.ndarray) -> np.ndarray:
     """Joint targets [rad] from a normalized action (clipped to [−1, 1])."""
-    a = np.minimum(np.maximum(action, -1.0), 1.0)
+    a = clamp(action, -1.0, 1.0)
     return HOME + a * _SPAN_DOWN + np.maximum(a, 0.0) * _SPAN_CHANGE
 
 
 def targets_to_action(q_target: np.ndarray) -> np.ndarray:
     """The normalized action whose targets are ``q_target`` [rad] (clipped to the joint limits)."""
-    d = np.minimum(np.maximum(q_target, LOWER), UPPER) - HOME  # np.clip costs 4x more on 25 values
+    d = clamp(q_target, LOWER, UPPER) - HOME
     return np.where(d >= 0.0, d / _SPAN_UP, d / _SPAN_DOWN)
 
 
