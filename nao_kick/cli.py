@@ -331,13 +331,13 @@ def _cmd_identify(args: argparse.Namespace) -> int:
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     from nao_kick.calibration.kick import calibrate_kick
-    from nao_kick.controllers.kick_calibration import DEFAULT_SPEEDS, default_calibration_path
+    from nao_kick.controllers.kick_calibration import DEFAULT_BALL_OFFSETS, DEFAULT_SPEEDS, default_calibration_path
 
     if args.out is not None and len(args.balance) > 1:
         raise ValueError("calibrate-kick --out writes one file: name one --balance")
     for balance in args.balance:
-        cal = calibrate_kick(tuple(args.speeds or DEFAULT_SPEEDS), balance=balance, timing=args.timing,
-                             repeats=args.repeats, workers=args.workers)
+        cal = calibrate_kick(tuple(args.speeds or DEFAULT_SPEEDS), tuple(args.offsets or DEFAULT_BALL_OFFSETS),
+                             balance=balance, timing=args.timing, repeats=args.repeats, workers=args.workers)
         path = cal.save(args.out or default_calibration_path(balance, args.timing))
         print(f"wbosc-{balance}: strongest kick {cal.max_distance():.2f} m at the nominal spot; aim offsets "
               + ", ".join(f"{f} {o:+.1f}°" for f, o in cal.direction_offsets_deg.items()) + f"; wrote {path}")
@@ -496,6 +496,8 @@ def build_parser() -> argparse.ArgumentParser:
     cal = sub.add_parser("calibrate-kick", help="measure rest distance vs strike speed of the WBOSC kick")
     cal.add_argument("--balance", nargs="+", choices=("cmm", "cp"), default=["cmm", "cp"])
     cal.add_argument("--speeds", type=float, nargs="+", default=None, help="strike speeds [m/s] (default 0.4…2.0)")
+    cal.add_argument("--offsets", type=float, nargs="+", default=None,
+                     help="ball x offsets from the nominal spot [m] (default: kick_calibration.DEFAULT_BALL_OFFSETS)")
     cal.add_argument("--timing", default="v5", choices=("v5", "v6"), help="timing preset")
     cal.add_argument("--repeats", type=int, default=3, help="kicks per foot and grid point (randomized robots)")
     cal.add_argument("--workers", type=int, default=1, help="parallel processes")

@@ -103,3 +103,26 @@ def test_speeds_that_fell_in_calibration_are_never_planned():
     assert cal.max_distance(-0.1) == pytest.approx(2.0)  # 3.0 and 4.0 m came from 1.6 and 2.0 m/s: 1.6 fell
     assert cal.strike_speed(3.5, -0.1) == pytest.approx(1.2)
     assert cal.strike_speed(0.9, 0.0) == pytest.approx(0.8)  # the other offset never fell
+
+
+def test_calibrate_kick_cli_passes_the_grid_and_writes_the_file(tmp_path, monkeypatch, capsys):
+    """``nao-kick calibrate-kick --speeds … --offsets …`` measures on that grid (the procedure itself is stubbed:
+    the real one takes minutes) and writes where ``--out`` says."""
+    import nao_kick.calibration.kick as procedure
+    from nao_kick.cli import main
+
+    asked = {}
+
+    def fake(speeds, offsets, balance, timing, repeats, workers):
+        asked.update(speeds=speeds, offsets=offsets, balance=balance, timing=timing)
+        return replace(_calibration(), strike_speeds=sorted(speeds), ball_offsets_x=sorted(offsets),
+                       rest_distances=[[0.3, 1.0, 2.0, 3.0, 4.0]] * len(offsets))
+
+    monkeypatch.setattr(procedure, "calibrate_kick", fake)
+    out = tmp_path / "cal.json"
+    assert main(["calibrate-kick", "--balance", "cmm", "--speeds", "2.0", "0.4", "0.8", "1.2", "1.6",
+                 "--offsets", "0.04", "-0.1", "0.0", "--timing", "v6", "--out", str(out)]) == 0
+    assert asked == {"speeds": (2.0, 0.4, 0.8, 1.2, 1.6), "offsets": (0.04, -0.1, 0.0), "balance": "cmm",
+                     "timing": "v6"}
+    assert KickCalibration.load(out).ball_offsets_x == [-0.1, 0.0, 0.04]
+    assert "wrote" in capsys.readouterr().out
