@@ -81,6 +81,7 @@ def test_aggregate():
     assert agg["peak_tilt_deg_median"] == 8.0 and agg["final_tilt_deg_median"] == 2.0
     low, high = agg["success_rate_ci95"]
     assert low < 1 / 3 < high
+    assert aggregate([*rows, {**rows[1], "physics_error": True}])["missed_one_touch_rate"] == pytest.approx(2 / 4)
     # the clauses missed: the fall misses all (no direction, 2 m from the target, untouched, tilted); the third
     # kick's direction (6°) and rest point (0.5 m ≤ 25 % of 2 m) pass, its second touch does not
     assert agg["missed_one_touch_rate"] == pytest.approx(2 / 3)
@@ -101,10 +102,11 @@ def test_the_missed_clauses_are_the_success_rule():
         tr.update(2.0, False, np.zeros(2), tilt=rng.uniform(0.0, 14.0))
         angle = np.deg2rad(rng.uniform(-15.0, 15.0))
         fell = bool(rng.random() < 0.1)
-        m = tr.metrics(distance * rng.uniform(0.6, 1.4) * np.array((np.cos(angle), np.sin(angle))), fell)
+        reach = 0.0 if rng.random() < 0.1 else rng.uniform(0.6, 1.4)  # sometimes the ball stays: no direction
+        m = tr.metrics(distance * reach * np.array((np.cos(angle), np.sin(angle))), fell)
         missed = missed_clauses({**m, "target_distance_m": distance})
         assert (not missed) is m["is_success"]
-        assert ("direction" in missed) is (m["direction_error_deg"] > 10.0)
+        assert ("direction" in missed) is (not m["direction_error_deg"] <= 10.0)  # NaN misses it
         assert ("distance" in missed) is (m["rest_distance_to_target_m"] > 0.25 * distance)
         assert ("one_touch" in missed) is (m["ball_contacts"] != 1) and ("standing" in missed) is fell
         assert ("peak_tilt" in missed) is (m["peak_tilt_deg"] > 25.0)

@@ -137,10 +137,18 @@ def test_fuzzed_packets_never_crash_the_runtime_nor_leave_the_limits(bundle, dat
         assert np.all((s >= 0.0) & (s <= 1.0))
 
 
-@settings(max_examples=300, deadline=None)
-@given(st.sampled_from([k for k, _ in SENSOR_KEYS] + ["Touch", "Ball", "KickCommand", "Episode"]),
-       st.one_of(st.none(), _arrays, _numbers), st.booleans())
-def test_the_fast_packet_parse_gives_the_checked_parse_frame(key, value, drop):
+_LENGTHS = {**dict(SENSOR_KEYS), "Touch": 14, "Ball": 5, "KickCommand": 3, "Episode": 1}
+_key_and_value = st.sampled_from(sorted(_LENGTHS)).flatmap(lambda key: st.tuples(st.just(key), st.one_of(
+    st.none(), _arrays, _numbers,
+    st.lists(st.floats(allow_nan=True, allow_infinity=True, width=32), min_size=_LENGTHS[key], max_size=_LENGTHS[key]),
+    st.lists(st.one_of(st.floats(-10, 10, width=32), st.integers(-3, 3), st.booleans()), min_size=_LENGTHS[key],
+             max_size=_LENGTHS[key]),
+    st.lists(st.integers(), min_size=1, max_size=1))))  # any int, as msgpack may decode an Episode
+
+
+@settings(max_examples=400, deadline=None)
+@given(_key_and_value, st.booleans())
+def test_the_fast_packet_parse_gives_the_checked_parse_frame(key_and_value, drop):
     """``parse_sensors`` converts a packet of plain floats at once (``_parse_plain``) and checks anything else key by
     key (``_parse_checked``): on a good packet with one key changed or dropped, the fast path either declines or
     gives the checked path's frame, and declines wherever the checked path refuses the packet."""
@@ -150,6 +158,7 @@ def test_the_fast_packet_parse_gives_the_checked_parse_frame(key, value, drop):
                                         ball=np.array((0.2, 0.05, 0.0, 0.0, 1.0)), command=np.array((1.0, 0.0, 2.0)),
                                         episode=3))
     assert _parse_plain(data) is not None  # the common packet takes the fast path
+    key, value = key_and_value
     if drop:
         data.pop(key)
     else:
@@ -165,6 +174,23 @@ def test_the_fast_packet_parse_gives_the_checked_parse_frame(key, value, drop):
         assert fast.episode == checked.episode
         for a, b in ((fast.ball, checked.ball), (fast.command, checked.command)):
             assert (a is None and b is None) or np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("episode", [3, -7, 2**53, 2**53 + 1, -(2**53) - 1, 2**63, 2**64 - 1, 2**70, -(2**63) - 1])
+def test_the_fast_packet_parse_keeps_the_checked_parse_episode(episode):
+    """Episode numbers travel through float64 on the checked path: the fast path takes only those it keeps exact."""
+    from nao_kick.deploy.lola import MalformedPacketError, _parse_checked, _parse_plain
+
+    data = msgpack.unpackb(_standing_packet())
+    data["Episode"] = [episode]
+    fast = _parse_plain(data)
+    try:
+        checked = _parse_checked(data)
+    except MalformedPacketError:
+        assert fast is None
+        return
+    assert fast is None or fast.episode == checked.episode
+    assert (fast is not None) is (abs(episode) <= 2**53)
 
 
 _FUZZ_RUNTIME: dict = {}

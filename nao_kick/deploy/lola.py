@@ -27,13 +27,14 @@ RECEIVE_BYTES = 4096  # per recv; packets are framed by the msgpack stream, not 
 # the sensor keys the runtime reads, in the packet's flat order (robot.observation.PACKET_SIZE), and their lengths
 SENSOR_KEYS = (("Position", NUM_LOLA_JOINTS), ("Gyroscope", 3), ("Accelerometer", 3), ("Angles", 2), ("FSR", 8))
 TOUCH_KEY, TOUCH_LENGTH, CHEST_BUTTON = "Touch", 14, 0  # ChestBoard_Button is Touch[0]; ≥ 0.5 is pressed
-EXTENSION_KEYS = (("Ball", 5), ("KickCommand", 3), ("Episode", 1))
-# what parse_sensors' fast path converts at once, in this order: the sensors, then the optional float keys
-_PLAIN_KEYS = (*SENSOR_KEYS, (TOUCH_KEY, TOUCH_LENGTH), *EXTENSION_KEYS[:2])
-_OPTIONAL_KEYS = {TOUCH_KEY, "Ball", "KickCommand"}
+BALL_KEY, COMMAND_KEY, EPISODE_KEY = "Ball", "KickCommand", "Episode"
+EXTENSION_KEYS = ((BALL_KEY, 5), (COMMAND_KEY, 3), (EPISODE_KEY, 1))
+# the optional float keys parse_sensors' fast path converts with the sensors (after them, in this order)
+_OPTIONAL_FLOAT_KEYS = ((TOUCH_KEY, TOUCH_LENGTH), (BALL_KEY, 5), (COMMAND_KEY, 3))
+_EXACT_INT = 2**53  # |Episode| up to this converts to float64 and back exactly (the checked path's route)
 LED_LENGTHS = {"Chest": 3, "LEar": 10, "REar": 10, "LEye": 24, "REye": 24, "LFoot": 3, "RFoot": 3, "Skull": 12}
 # a command packet's keys after Position and Stiffness, in order: the LEDs off (the chest's set per cycle), Sonar on
-_COMMAND_TAIL = {**{key: [0.0] * length for key, length in LED_LENGTHS.items()}, "Sonar": [True, True]}
+_COMMAND_TAIL = {**{key: (0.0,) * length for key, length in LED_LENGTHS.items()}, "Sonar": (True, True)}
 
 
 class MalformedPacketError(ValueError):
@@ -78,33 +79,35 @@ def parse_sensors(data: object) -> SensorFrame:
 
 def _parse_plain(data: dict) -> SensorFrame | None:
     """The common packet, fast: every key the runtime reads a list of Python floats (what msgpack decodes LoLA's
-    float32 arrays to) of its length, ``Episode`` one int, all finite — one array conversion for them all; None for
-    anything else (``_parse_checked`` then names what is wrong). Such a packet passes ``_parse_checked`` unchanged,
-    so both give the same frame."""
+    float32 arrays to) of its length, ``Episode`` one int (|n| ≤ 2**53), all finite — one array conversion for them
+    all; None for anything else (``_parse_checked`` then names what is wrong). Such a packet passes
+    ``_parse_checked``, and both give the same frame (``tests/test_runtime.py``)."""
     values: list[float] = []
-    for key, length in _PLAIN_KEYS:
-        if key in _OPTIONAL_KEYS and key not in data:
-            continue
+    for key, length in SENSOR_KEYS:
         value = data.get(key)
         if type(value) is not list or len(value) != length:
             return None
         values += value
-    episode = data.get("Episode")
-    if "Episode" in data and not (type(episode) is list and len(episode) == 1 and type(episode[0]) is int):
+    optional: dict[str, slice] = {}
+    for key, length in _OPTIONAL_FLOAT_KEYS:
+        if key in data:
+            value = data[key]
+            if type(value) is not list or len(value) != length:
+                return None
+            optional[key] = slice(len(values), len(values) + length)
+            values += value
+    episode = data.get(EPISODE_KEY)
+    if EPISODE_KEY in data and not (type(episode) is list and len(episode) == 1 and type(episode[0]) is int
+                                    and abs(episode[0]) <= _EXACT_INT):
         return None
     if set(map(type, values)) != {float}:
         return None
     array = np.array(values)
     if not np.isfinite(array).all():
         return None
-    i = PACKET_SIZE
-    optional = {}
-    for key, length in _PLAIN_KEYS[len(SENSOR_KEYS):]:
-        if key in data:
-            optional[key], i = array[i:i + length], i + length
-    touch = optional.get(TOUCH_KEY)
-    return SensorFrame(array[:PACKET_SIZE], touch is not None and bool(touch[CHEST_BUTTON] >= 0.5),
-                       optional.get("Ball"), optional.get("KickCommand"), None if episode is None else episode[0])
+    ball, command = (array[optional[key]] if key in optional else None for key in (BALL_KEY, COMMAND_KEY))
+    chest = TOUCH_KEY in optional and bool(array[optional[TOUCH_KEY].start + CHEST_BUTTON] >= 0.5)
+    return SensorFrame(array[:PACKET_SIZE], chest, ball, command, None if episode is None else episode[0])
 
 
 def _parse_checked(data: dict) -> SensorFrame:
@@ -123,8 +126,8 @@ def _parse_checked(data: dict) -> SensorFrame:
     extras = {}
     for key, length in EXTENSION_KEYS:
         extras[key] = parse_floats(data[key], length, key) if key in data else None
-    episode = None if extras["Episode"] is None else int(extras["Episode"][0])
-    return SensorFrame(packet, chest, extras["Ball"], extras["KickCommand"], episode)
+    episode = None if extras[EPISODE_KEY] is None else int(extras[EPISODE_KEY][0])
+    return SensorFrame(packet, chest, extras[BALL_KEY], extras[COMMAND_KEY], episode)
 
 
 def decode(raw: bytes) -> object:

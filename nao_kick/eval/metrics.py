@@ -52,7 +52,8 @@ def aggregate(rows: Sequence[dict]) -> dict[str, float | int | list[float]]:
     """Rates over all episodes (with Wilson 95 % intervals); medians over the episodes where the metric is
     defined (NaN elsewhere): direction error and rest distance over balls that moved, ball speed and time to
     contact over touched balls, tilts over all episodes. NaN when no episode qualifies. ``missed_<clause>_rate``:
-    the share of the episodes that miss that clause of the success rule (a failed episode may miss several)."""
+    the share of the episodes that miss that clause of the success rule (a failed episode may miss several; an
+    episode whose physics failed has no metrics and counts in ``physics_error_rate`` only)."""
     n = len(rows)
     if n == 0:
         raise ValueError("aggregate() needs at least one episode")
@@ -60,7 +61,7 @@ def aggregate(rows: Sequence[dict]) -> dict[str, float | int | list[float]]:
     falls = sum(bool(r["fell"]) for r in rows)
     moved = [r for r in rows if r.get("ball_moved")]
     touched = [r for r in rows if r["ball_contacts"] > 0]
-    misses = [missed_clauses(r) for r in rows]
+    misses = [missed_clauses(r) for r in rows if not r.get("physics_error")]  # those have physics_error_rate
     return {
         "episodes": n,
         "success_rate": successes / n,

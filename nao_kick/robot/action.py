@@ -21,7 +21,8 @@ _SPAN_CHANGE = _SPAN_UP - _SPAN_DOWN
 
 
 def clamp(values: np.ndarray, lower: np.ndarray | float, upper: np.ndarray | float) -> np.ndarray:
-    """``np.clip(values, lower, upper)`` (lower ≤ upper; NaN stays NaN) at a quarter of its cost on short arrays."""
+    """``np.clip(values, lower, upper)`` (lower ≤ upper; NaN stays NaN; −0.0 at a 0.0 bound comes out +0.0) at a
+    quarter of its cost on short arrays."""
     return np.minimum(np.maximum(values, lower), upper)
 
 
