@@ -104,7 +104,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     run_dir = train(args.config, seed=args.seed, timesteps=args.timesteps, out=args.out, resume=args.resume,
                     n_envs=args.n_envs, env_id=args.env, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
                     checkpoint_freq=args.checkpoint_freq, progress=not args.quiet,
-                    command="nao-kick " + " ".join(sys.argv[1:]))
+                    command="nao-kick " + " ".join(sys.argv[1:]), vec_env=args.vec_env,
+                    num_threads=args.num_threads or None)
     record = json.loads((run_dir / "run.json").read_text())
     last = record["segments"][-1]
     print(f"{record['algo']} on {record['env_id']}, seed {record['seed']}: {record['timesteps']} steps, "
@@ -203,7 +204,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.name == "env":
         from nao_kick.bench.env_throughput import run
 
-        out = run(steps=args.steps, repeats=args.repeats, timing=args.timing, ball_obs=args.ball_obs)
+        out = run(steps=args.steps or 250, repeats=args.repeats, timing=args.timing, ball_obs=args.ball_obs)
         print(f"env_steps_per_s           {out['env_steps_per_s']:.0f}  (ball_obs {out['ball_obs']})")
         print(f"physics_only_steps_per_s  {out['physics_only_steps_per_s']:.0f}")
         print(f"ratio                     {out['ratio']:.3f}  (timing {out['timing']}, "
@@ -234,6 +235,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         for backend, row in out["residual_network"].items():
             print(f"residual network ({backend:5s})  median {row['median_ms']:.3f} ms  p99 {row['p99_ms']:.3f} ms")
         print(f"period {out['period_ms']:.1f} ms, budget {out['budget_ms']:.1f} ms, overruns {out['overruns']}")
+    elif args.name == "training":
+        from nao_kick.bench.training import run
+
+        out = run(env_steps=args.steps or 2000, timesteps=args.timesteps, config=args.config, vec_env=args.vec_env,
+                  num_threads=args.num_threads or None)
+        print(f"env_steps_per_s_with_wbosc  {out['env_steps_per_s_with_wbosc']:.0f}  ({out['env_id']}, one env, "
+              f"zero residual, {out['env_steps']} steps)")
+        print(f"training_steps_per_s        {out['training_steps_per_s']:.0f}  ({out['algo']}, {out['n_envs']} "
+              f"envs, {out['vec_env']}, {out['num_threads'] or 'default'} torch threads, {out['training_timesteps']} "
+              f"steps in {out['training_wall_s']:.1f} s, updates included)")
+        print(f"ratio                       {out['ratio']:.3f}")
     elif args.name == "kick-range":
         from nao_kick.bench.kick_range import run
 
@@ -404,7 +416,10 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--env", default=None, help="the env id, when the config has several")
     tr.add_argument("--seed", type=int, default=0)
     tr.add_argument("--timesteps", type=int, default=None, help="override the config's n_timesteps")
-    tr.add_argument("--n-envs", type=int, default=None, help="override the config's n_envs (processes)")
+    tr.add_argument("--n-envs", type=int, default=None, help="override the config's n_envs")
+    tr.add_argument("--vec-env", choices=("subproc", "dummy"), default=None,
+                    help="one process per env (the default for n_envs > 1) or all in this one")
+    tr.add_argument("--num-threads", type=int, default=1, help="PyTorch's threads (0: PyTorch's default, one per core)")
     tr.add_argument("--out", type=Path, default=Path("out/runs"), help="where run folders go")
     tr.add_argument("--resume", type=Path, default=None, help="a run folder: continue from its newest checkpoint")
     tr.add_argument("--eval-freq", type=int, default=20_000, help="env steps between evaluations")
@@ -464,13 +479,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     be = sub.add_parser("bench", help="run a benchmark (prints figures, optional JSON)")
     be.add_argument("name", choices=("env", "timestep", "vision", "wbosc", "interfaces", "push", "runtime",
-                                     "kick-range", "latency"))
+                                     "kick-range", "latency", "training"))
     be.add_argument("--bundle", type=Path, default=None, help="runtime: a bundle (default: an untrained v6 one)")
     be.add_argument("--trials", type=int, default=10, help="push: trials per speed and controller")
     be.add_argument("--kicks", type=int, default=8, help="latency: kicks per foot and variant")
     be.add_argument("--workers", type=int, default=1, help="latency: parallel processes")
     be.add_argument("--balance", default="cmm", help="push: balance controller, cmm | cp")
-    be.add_argument("--steps", type=int, default=250, help="env: control steps per round")
+    be.add_argument("--steps", type=int, default=None,
+                    help="env: control steps per round (default 250); training: the env's steps (default 2000)")
+    be.add_argument("--timesteps", type=int, default=8192, help="training: the training run's env steps")
+    be.add_argument("--config", default="ppo", help="training: the training config")
+    be.add_argument("--vec-env", choices=("subproc", "dummy"), default=None, help="training: as nao-kick train's")
+    be.add_argument("--num-threads", type=int, default=1, help="training: PyTorch's threads (0: its default)")
     be.add_argument("--repeats", type=int, default=20, help="env: rounds, env and physics alternating (best of each)")
     be.add_argument("--timing", default="v5", help="env, kick-range: timing preset")
     be.add_argument("--ball-obs", default="oracle", help="env: ball observation mode")

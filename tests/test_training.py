@@ -23,6 +23,7 @@ def test_a_smoke_run_keeps_the_base_while_the_critic_warms_up_and_resumes(tmp_pa
     record = json.loads((run / "run.json").read_text())
     assert record["timesteps"] == 4096 and record["seed"] == 3 and record["provenance"]["commit"]
     assert record["machine"]["cpus"] >= 1 and record["segments"][0]["env_steps_per_s"] > 0
+    assert record["vec_env"] == "subproc" and record["num_threads"] == 1  # the config's 2 envs, one torch thread
     assert "NaoKickResidual-v1" in (run / "config.yml").read_text()
     evaluations = np.load(run / "eval" / "evaluations.npz")
     assert evaluations["timesteps"].tolist() == [2048, 4096] and "successes" in evaluations
@@ -85,6 +86,10 @@ def test_configs_are_found_by_name_and_bad_ones_refused(tmp_path):
         load_config(two)
     with pytest.raises(ValueError, match="not a training run"):
         train(resume=tmp_path, progress=False)
+    with pytest.raises(ValueError, match="vec_env"):
+        train("ppo", out=tmp_path, vec_env="ray", progress=False)
+    with pytest.raises(ValueError, match="num_threads"):
+        train("ppo", out=tmp_path, num_threads=0, progress=False)
 
 
 @pytest.mark.slow

@@ -127,8 +127,16 @@ def _latest_checkpoint(run_dir: Path) -> tuple[Path, Path | None, int]:
 def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = None, out: Path | str = "out/runs",
           resume: Path | str | None = None, n_envs: int | None = None, env_id: str | None = None,
           eval_freq: int = 20_000, eval_episodes: int = 10, checkpoint_freq: int = 50_000, progress: bool = True,
-          command: str = "") -> Path:
-    """Train (or resume) one run; returns its folder."""
+          command: str = "", vec_env: str | None = None, num_threads: int | None = 1) -> Path:
+    """Train (or resume) one run; returns its folder. ``vec_env``: "subproc" (one process per env) or "dummy" (all in
+    this process); None: subproc for more than one env. ``num_threads``: PyTorch's threads (``torch.set_num_threads``;
+    None: PyTorch's default, one per core) — 1 by default: the networks are small, and more threads take the cores
+    from the envs (``nao-kick bench training``: 538 against 373 steps/s on 2 cores). rl_zoo3's ``--vec-env`` and
+    ``--num-threads``; both are recorded in ``run.json``."""
+    if vec_env not in (None, "subproc", "dummy"):
+        raise ValueError(f"vec_env must be 'subproc' or 'dummy', got {vec_env!r}")
+    if num_threads is not None and num_threads < 1:
+        raise ValueError(f"num_threads must be ≥ 1, got {num_threads}")
     import stable_baselines3
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.env_util import make_vec_env
@@ -169,7 +177,15 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
     algo_kwargs = {k: v for k, v in hyper.items() if k not in ZOO_KEYS}
     algo_kwargs["policy_kwargs"] = _policy_kwargs(hyper.get("policy_kwargs"))
     normalize = _normalize_kwargs(hyper.get("normalize"))
-    vec_cls, vec_kwargs = (SubprocVecEnv, {"start_method": "spawn"}) if n > 1 else (DummyVecEnv, None)
+    vec_env = vec_env or ("subproc" if n > 1 else "dummy")
+    vec_cls, vec_kwargs = (SubprocVecEnv, {"start_method": "spawn"}) if vec_env == "subproc" else (DummyVecEnv, None)
+    if num_threads is not None:
+        import torch
+
+        torch.set_num_threads(num_threads)
+    record = json.loads((run_dir / "run.json").read_text())
+    record.update(vec_env=vec_env, num_threads=num_threads)
+    write_json_atomic(run_dir / "run.json", record)
     make = functools.partial(make_registered, env_id)
     done_before = _latest_checkpoint(run_dir)[2] if resume is not None else 0
     # a resumed segment's envs start from other seeds (seed + steps done): it does not replay the first episodes
