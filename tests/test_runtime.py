@@ -137,6 +137,19 @@ def test_fuzzed_packets_never_crash_the_runtime_nor_leave_the_limits(bundle, dat
         assert np.all((s >= 0.0) & (s <= 1.0))
 
 
+def _both_parses(data: dict) -> tuple:
+    """The fast path's frame (or None: it declined) and the checked path's (or None: it refused the packet, and then
+    the fast path must have declined too)."""
+    from nao_kick.deploy.lola import MalformedPacketError, _parse_checked, _parse_plain
+
+    fast = _parse_plain(data)
+    try:
+        return fast, _parse_checked(data)
+    except MalformedPacketError:
+        assert fast is None
+        return None, None
+
+
 _LENGTHS = {**dict(SENSOR_KEYS), "Touch": 14, "Ball": 5, "KickCommand": 3, "Episode": 1}
 _key_and_value = st.sampled_from(sorted(_LENGTHS)).flatmap(lambda key: st.tuples(st.just(key), st.one_of(
     st.none(), _arrays, _numbers,
@@ -152,7 +165,7 @@ def test_the_fast_packet_parse_gives_the_checked_parse_frame(key_and_value, drop
     """``parse_sensors`` converts a packet of plain floats at once (``_parse_plain``) and checks anything else key by
     key (``_parse_checked``): on a good packet with one key changed or dropped, the fast path either declines or
     gives the checked path's frame, and declines wherever the checked path refuses the packet."""
-    from nao_kick.deploy.lola import MalformedPacketError, _parse_checked, _parse_plain
+    from nao_kick.deploy.lola import _parse_plain
 
     data = msgpack.unpackb(pack_sensors(np.linspace(-1.0, 1.0, PACKET_SIZE), np.ones(25), chest_button=True,
                                         ball=np.array((0.2, 0.05, 0.0, 0.0, 1.0)), command=np.array((1.0, 0.0, 2.0)),
@@ -163,13 +176,8 @@ def test_the_fast_packet_parse_gives_the_checked_parse_frame(key_and_value, drop
         data.pop(key)
     else:
         data[key] = value
-    fast = _parse_plain(data)
-    try:
-        checked = _parse_checked(data)
-    except MalformedPacketError:
-        assert fast is None
-        return
-    if fast is not None:
+    fast, checked = _both_parses(data)
+    if fast is not None and checked is not None:
         assert np.array_equal(fast.packet, checked.packet) and fast.chest_button == checked.chest_button
         assert fast.episode == checked.episode
         for a, b in ((fast.ball, checked.ball), (fast.command, checked.command)):
@@ -179,15 +187,10 @@ def test_the_fast_packet_parse_gives_the_checked_parse_frame(key_and_value, drop
 @pytest.mark.parametrize("episode", [3, -7, 2**53, 2**53 + 1, -(2**53) - 1, 2**63, 2**64 - 1, 2**70, -(2**63) - 1])
 def test_the_fast_packet_parse_keeps_the_checked_parse_episode(episode):
     """Episode numbers travel through float64 on the checked path: the fast path takes only those it keeps exact."""
-    from nao_kick.deploy.lola import MalformedPacketError, _parse_checked, _parse_plain
-
     data = msgpack.unpackb(_standing_packet())
     data["Episode"] = [episode]
-    fast = _parse_plain(data)
-    try:
-        checked = _parse_checked(data)
-    except MalformedPacketError:
-        assert fast is None
+    fast, checked = _both_parses(data)
+    if checked is None:
         return
     assert fast is None or fast.episode == checked.episode
     assert (fast is not None) is (abs(episode) <= 2**53)
