@@ -15,7 +15,7 @@ from nao_kick.env.ball import BallRollout
 from nao_kick.env.kick_env import DEFAULT_REWARD_WEIGHTS, EPISODE_CAP_S, STILL_S, NaoKickEnv
 from nao_kick.env.kick_metrics import METRIC_KEYS
 from nao_kick.env.scenario import KickScenario, KickTask
-from nao_kick.env.sim.simulator import NaoSim
+from nao_kick.env.sim.simulator import CycleResult, NaoSim
 from nao_kick.robot.action import HOME
 from nao_kick.robot.timing import TIMING_PRESETS
 
@@ -245,3 +245,34 @@ def test_the_kick_ends_standing_upright_and_the_robot_stays_up_long_after():
         assert not info["fell"], seed
         assert t >= ctrl.plan.t_done + ctrl.plan_delay + 10.0 - 1e-6, seed
         assert info["final_tilt_deg"] <= 10.0, (seed, info["final_tilt_deg"])
+
+
+def test_touches_of_a_resting_ball_are_those_the_per_physics_step_watch_counts(monkeypatch):
+    """While the ball rests, a cycle runs its physics steps in one call and a ball moving afterwards counts as
+    touched, even where the contact sensor at the cycle's end no longer sees the touch (masked here): the kick's
+    touches and its whole record are those of watching the sensor at every physics step (REST_SPEED = 0: the
+    ball never counts as resting)."""
+    import nao_kick.env.kick_env as kick_env
+
+    def episode(watched: list[bool] | None = None) -> dict:
+        env = _oracle_env(noise="none")
+        if watched is not None:
+            step = env.sim.step
+
+            def unwatched_misses_the_touch(q, k, watch_ball=True):
+                watched.append(watch_ball)
+                result = step(q, k, watch_ball)
+                return result if watch_ball else CycleResult(False, result.physics_error)
+
+            env.sim.step = unwatched_misses_the_touch
+        info, *_ = _run(env, make_controller("wbosc-cmm", env.robot_spec), 3)
+        return info
+
+    watched: list[bool] = []
+    shortcut = episode(watched)
+    monkeypatch.setattr(kick_env, "REST_SPEED", 0.0)
+    watched_always = episode()
+    assert shortcut["ball_contacts"] >= 1 and shortcut["ball_moved"]
+    keys = [k for k in METRIC_KEYS if isinstance(shortcut[k], bool | int) or not math.isnan(shortcut[k])]
+    assert {k: shortcut[k] for k in keys} == {k: watched_always[k] for k in keys}
+    assert not any(watched[:50]) and any(watched)  # standing at the resting ball: unwatched; rolling: watched

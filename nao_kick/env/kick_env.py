@@ -14,7 +14,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from nao_kick.env import mjcf
-from nao_kick.env.ball import BallRollout, rest_position
+from nao_kick.env.ball import REST_SPEED, BallRollout, rest_position
 from nao_kick.env.disturbances import BallMove, Disturbance, Push, Throw, disturbance_preset, draw
 from nao_kick.env.disturbances import definition as disturbance_definition
 from nao_kick.env.kick_metrics import KickTracker, tilt_deg
@@ -350,8 +350,11 @@ class NaoKickEnv(gym.Env, EzPickle):
             self._disturb()
         n = NUM_LOLA_JOINTS
         stiffness = action_to_stiffness(a[n:]) if self.control_stiffness else self._full_stiffness
-        # Contacts are watched at every physics step only while a toe can reach the ball within one cycle.
-        watch_ball = self._toe_distance < _BALL_WATCH_DISTANCE
+        # Contacts are watched at every physics step only while the ball rolls and a toe can reach it within one
+        # cycle. A ball at rest stays at rest unless touched: if it moves after the cycle, it was touched.
+        _, _, vx, vy = self.sim.ball_state_xy()
+        ball_resting = vx * vx + vy * vy < REST_SPEED * REST_SPEED
+        watch_ball = not ball_resting and self._toe_distance < _BALL_WATCH_DISTANCE
         result = self.sim.step(action_to_targets(a[:n]), stiffness, watch_ball)
         self._step_count += 1
         if result.physics_error is not None:  # the state is lost: the episode ends, failed, costing a fall
@@ -366,7 +369,8 @@ class NaoKickEnv(gym.Env, EzPickle):
         px, py, vx, vy = self.sim.ball_state_xy()
         t = self.sim.time
         up_z = self._torso_up_z()
-        new_touch = self.tracker.update(t, result.ball_touched, (vx, vy), tilt_deg(up_z))
+        touched = result.ball_touched or (ball_resting and vx * vx + vy * vy >= REST_SPEED * REST_SPEED)
+        new_touch = self.tracker.update(t, touched, (vx, vy), tilt_deg(up_z))
         fell_now = not self._fell and self._has_fallen(up_z)
         self._fell = self._fell or fell_now
         still = self._track_stillness(t)  # every step, before and after the touch
