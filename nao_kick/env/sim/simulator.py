@@ -64,6 +64,9 @@ class NaoSim:
             ball_joint = m.joint("ball")
             self._ball_qpos = slice(ball_joint.qposadr[0], ball_joint.qposadr[0] + 7)
             self._ball_qvel = slice(ball_joint.dofadr[0], ball_joint.dofadr[0] + 6)
+            # views into this MjData's buffers (it lives as long as the sim): read every control cycle
+            self._ball_xy_view = self.data.qpos[self._ball_qpos.start:self._ball_qpos.start + 2]
+            self._ball_vxy_view = self.data.qvel[self._ball_qvel.start:self._ball_qvel.start + 2]
         self.has_projectile = mjcf.PROJECTILE_BODY in {m.body(i).name for i in range(m.nbody)}
         if self.has_projectile:
             joint = m.joint(mjcf.PROJECTILE_BODY)
@@ -147,9 +150,8 @@ class NaoSim:
 
     def ball_state_xy(self) -> tuple[float, float, float, float]:
         """Ball x, y [m] and vx, vy [m/s] in the world, as floats."""
-        q, v = self._ball_qpos.start, self._ball_qvel.start
-        qpos, qvel = self.data.qpos, self.data.qvel
-        return float(qpos[q]), float(qpos[q + 1]), float(qvel[v]), float(qvel[v + 1])
+        (px, py), (vx, vy) = self._ball_xy_view.tolist(), self._ball_vxy_view.tolist()
+        return px, py, vx, vy
 
     def torso_position(self) -> np.ndarray:
         return self.data.qpos[:3].copy()
