@@ -38,10 +38,13 @@ def _format(value: object) -> str:
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from nao_kick.eval.entries import policy_entry
+    from nao_kick.eval.entries import RESIDUAL_ENTRY, policy_entry, resolve_entry
     from nao_kick.eval.runner import EvalConfig, evaluate
 
-    controller = policy_entry(args.policy) if args.policy else args.controller
+    if args.policy and args.controller not in (None, RESIDUAL_ENTRY):
+        raise ValueError(f"--policy DIR runs the WBOSC with that residual: it goes with --controller {RESIDUAL_ENTRY} "
+                         f"or alone, not with --controller {args.controller}")
+    controller = policy_entry(args.policy) if args.policy else resolve_entry(args.controller or "stand", args.timing)
     config = EvalConfig(controller=controller, episodes=args.episodes, seed=args.seed, noise=args.noise,
                         ball_obs=args.ball_obs, timing=args.timing, randomize=args.randomize, workers=args.workers,
                         plan_latency=args.plan_latency)
@@ -394,8 +397,9 @@ def build_parser() -> argparse.ArgumentParser:
     lb.set_defaults(func=_cmd_leaderboard)
 
     ev = sub.add_parser("eval", help="evaluate a controller over seeded kick episodes (v1's conditions by default)")
-    ev.add_argument("--controller", default="stand",
-                    help="registered controller name, package.module:factory or policy:DIR (default: stand)")
+    ev.add_argument("--controller", default=None,
+                    help="registered controller name, wbosc-residual (the released residual of --timing; with "
+                         "--policy DIR that one), package.module:factory or policy:DIR (default: stand)")
     ev.add_argument("--policy", default=None, help="a policy folder (the WBOSC + its residual); replaces --controller")
     ev.add_argument("--episodes", type=int, default=10)
     ev.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED+i")

@@ -137,3 +137,27 @@ def test_a_policy_folder_is_checked_and_run_as_a_leaderboard_entry(untrained, tm
     card_path.write_text(card_path.read_text().replace('"untrained"', '"renamed"'))
     with pytest.raises(ValueError, match="policy folder of"):
         leaderboard.run(dataclasses.replace(proto), [entry], tmp_path / "run", progress=False)
+
+
+def test_wbosc_residual_runs_the_released_policy_of_the_timing_and_says_when_none_is(untrained, tmp_path,
+                                                                                     monkeypatch, capsys):
+    from nao_kick import cli
+    from nao_kick.eval.entries import RESIDUAL_ENTRY, resolve_entry
+    from nao_kick.training import policy_dir
+
+    monkeypatch.setattr(policy_dir, "POLICIES_DIR", tmp_path)
+    with pytest.raises(ValueError, match="timing 'v5' is not released"):
+        resolve_entry(RESIDUAL_ENTRY, "v5")
+    with pytest.raises(ValueError, match="no released policy for timing 'v7'"):
+        resolve_entry(RESIDUAL_ENTRY, "v7")
+    shutil.copytree(untrained, tmp_path / policy_dir.RELEASED_POLICIES["v5"])
+    assert resolve_entry(RESIDUAL_ENTRY, "v5") == policy_entry(tmp_path / policy_dir.RELEASED_POLICIES["v5"])
+    assert resolve_entry("wbosc-cmm", "v5") == "wbosc-cmm"
+    env = NaoKickEnv(**CONDITIONS)
+    assert play(env, entry_factory(RESIDUAL_ENTRY)(env.robot_spec), seed=4) == \
+        play(env, make_controller("wbosc-cmm", env.robot_spec), seed=4)  # the untrained residual: the base
+    assert cli.main(["eval", "--controller", RESIDUAL_ENTRY, "--episodes", "1", "--seed", "4", "--noise", "none",
+                     "--ball-obs", "oracle", "--no-randomize", "--quiet"]) == 0
+    assert f"controller=policy:{tmp_path}" in capsys.readouterr().out
+    assert cli.main(["eval", "--controller", "wbosc-cp", "--policy", str(untrained)]) == 2
+    assert "not with --controller wbosc-cp" in capsys.readouterr().err

@@ -13,6 +13,7 @@ import functools
 import hashlib
 import json
 from dataclasses import asdict
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,8 @@ from nao_kick.robot.spec import RobotSpec
 POLICY_FILE = "policy.json"
 MODEL_FILE = "model.zip"
 NORMALIZATION_FILE = "normalization.npz"
+POLICIES_DIR = Path(str(resources.files("nao_kick.models") / "policies"))  # the released policies' folders
+RELEASED_POLICIES = {"v5": "wbosc-residual-v1", "v6": "wbosc-residual-v1-v6"}  # per timing preset, in POLICIES_DIR
 FORMAT = "nao-kick-policy"
 FORMAT_VERSION = 1
 ALGOS = ("PPO", "SAC")
@@ -68,6 +71,18 @@ def save_untrained(out_dir: Path | str, timing: str = "v6", residual: ResidualCo
     out = save_policy(out_dir, model, f"untrained-{timing}", residual, timing, info={"untrained": True})
     venv.close()
     return out
+
+
+def released_policy_dir(timing: str) -> Path:
+    """The released residual policy folder of the timing preset ``timing`` (``RELEASED_POLICIES``); ``ValueError``
+    saying what is missing otherwise."""
+    if timing not in RELEASED_POLICIES:
+        raise ValueError(f"no released policy for timing {timing!r}; timings with one: {sorted(RELEASED_POLICIES)}")
+    path = POLICIES_DIR / RELEASED_POLICIES[timing]
+    if not (path / POLICY_FILE).is_file():
+        raise ValueError(f"the residual policy of timing {timing!r} is not released ({path} holds no {POLICY_FILE}); "
+                         f"train one (nao-kick train) and run it with --policy RUN/policy")
+    return path
 
 
 def read_card(policy_dir: Path | str) -> dict:
