@@ -18,6 +18,9 @@ from nao_kick.training.train import config_path, load_config, train
 
 
 def test_a_smoke_run_keeps_the_base_while_the_critic_warms_up_and_resumes(tmp_path):
+    hyper = load_config("ppo")[2]
+    rollout = hyper["n_steps"] * hyper["n_envs"]  # SB3 learns in whole rollouts: a run stops at the first rollout
+    assert 4096 % rollout == 0  # end at or past its target, so this smoke run is whole rollouts inside the warm-up
     run = train("ppo", seed=3, timesteps=4096, out=tmp_path, eval_freq=2048, eval_episodes=1, checkpoint_freq=2048,
                 progress=False, command="test")
     record = json.loads((run / "run.json").read_text())
@@ -32,7 +35,7 @@ def test_a_smoke_run_keeps_the_base_while_the_critic_warms_up_and_resumes(tmp_pa
     from nao_kick.training.policy_dir import load_policy
 
     policy = load_policy(str(run / "policy"))
-    # two rollouts, both inside the 5-rollout warm-up: the actor never moved, the residual is still exactly zero
+    # rollouts inside the 5-rollout warm-up: the actor never moved, the residual is still exactly zero
     net = policy.model.policy.action_net
     assert not net.weight.detach().abs().max() and not net.bias.detach().abs().max()
     z = np.random.default_rng(0).normal(size=policy.card["observation_size"]).astype(np.float32)
@@ -41,7 +44,7 @@ def test_a_smoke_run_keeps_the_base_while_the_critic_warms_up_and_resumes(tmp_pa
     (run / "checkpoints" / "model_4096_steps.zip").unlink()  # as if stopped after the first checkpoint
     train(resume=run, progress=False, eval_freq=2048, eval_episodes=1, checkpoint_freq=2048)
     segments = json.loads((run / "run.json").read_text())["segments"]
-    assert [(s["from_steps"], s["to_steps"]) for s in segments] == [(0, 4096), (2048, 4096)]
+    assert [(s["from_steps"], s["to_steps"]) for s in segments] == [(0, 4096), (2048, 2048 + rollout)]
 
 
 def test_an_interrupted_run_keeps_what_it_learnt_and_resumes_from_there(tmp_path):
