@@ -65,12 +65,19 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
 def _cmd_leaderboard(args: argparse.Namespace) -> int:
     from nao_kick.controllers.registry import controller_names
-    from nao_kick.eval.entries import policy_entry
+    from nao_kick.eval.entries import RESIDUAL_ENTRY, policy_entry, resolve_entry
     from nao_kick.eval.leaderboard import HEADER_FILE, load_rows, run
     from nao_kick.eval.leaderboard_report import write_reports
+    from nao_kick.eval.protocols import protocol
 
     entries = args.entries.split(",") if args.entries else ([] if args.policy else controller_names())
     entries += [policy_entry(p) for p in args.policy]
+    if RESIDUAL_ENTRY in entries and not args.report_only:  # as its policy folder: the run records its hash
+        timings = sorted({c.timing for c in protocol(args.protocol).conditions})
+        if len(timings) != 1:
+            raise ValueError(f"{RESIDUAL_ENTRY}: protocol {args.protocol!r} runs timings {timings}; give each "
+                             f"policy with --policy DIR")
+        entries = [resolve_entry(e, timings[0]) for e in entries]
     out = args.out or Path("out") / "leaderboard" / args.protocol
     if args.report_only:  # the reports (and videos) of the runs the folder holds; nothing runs
         header_path = out / HEADER_FILE
@@ -90,7 +97,6 @@ def _cmd_leaderboard(args: argparse.Namespace) -> int:
     command = f"nao-kick leaderboard --protocol {args.protocol} --entries {','.join(entries)}"
     if args.video:
         from nao_kick.eval.leaderboard_video import write_videos
-        from nao_kick.eval.protocols import protocol
 
         for path in write_videos(out, protocol(args.protocol), entries, progress=not args.quiet):
             print(f"wrote {path}")
@@ -382,8 +388,8 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument("--protocol", required=True,
                     help="standard | spl-best-kick | moving-ball | push | v6 | noise-sweep | mismatch-sweep")
     lb.add_argument("--entries", default=None,
-                    help="comma-separated controller names or package.module:factory (default: every registered "
-                         "controller)")
+                    help="comma-separated controller names, wbosc-residual (the released residual of the protocol's "
+                         "timing) or package.module:factory (default: every registered controller)")
     lb.add_argument("--workers", type=int, default=1, help="parallel processes (Ray: CPUs for a local cluster)")
     lb.add_argument("--executor", default="local", help="local (default) | ray")
     lb.add_argument("--out", type=Path, default=None, help="run folder (default: out/leaderboard/PROTOCOL)")
@@ -400,7 +406,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--controller", default=None,
                     help="registered controller name, wbosc-residual (the released residual of --timing; with "
                          "--policy DIR that one), package.module:factory or policy:DIR (default: stand)")
-    ev.add_argument("--policy", default=None, help="a policy folder (the WBOSC + its residual); replaces --controller")
+    ev.add_argument("--policy", default=None,
+                    help="a policy folder (the WBOSC + its residual); alone or with --controller wbosc-residual")
     ev.add_argument("--episodes", type=int, default=10)
     ev.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED+i")
     ev.add_argument("--noise", default="nominal", help="none | nominal (default) | harsh")

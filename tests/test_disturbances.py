@@ -133,3 +133,18 @@ def test_disturbance_protocols_name_their_disturbance_and_hash_it():
     # a condition without one has no such field: the protocols published before disturbances keep their digest
     assert "disturbance" not in Condition("plain").fields()
     assert "disturbances" not in protocol("standard").definition()
+
+
+def test_a_thrown_ball_that_hits_the_resting_ball_is_no_touch_of_the_robot():
+    """The projectile may move the kick ball: in the push scene a ball set moving is not taken for a robot touch
+    (the contact sensor watches the ball against the robot only)."""
+    env = _env(disturbance="push")  # the scene with the projectile; standing, the robot never starts its throw
+    env.reset(seed=1)
+    ball = env.sim.ball_position()
+    env.sim.throw_projectile(ball + np.array((0.0, 0.3, 0.0)), np.array((0.0, -2.0, 0.0)))  # along the ground
+    controller = make_controller("stand", env.robot_spec)
+    obs = env._obs
+    for _ in range(60):
+        obs, _, _, _, info = env.step(controller.act(obs))
+    assert np.linalg.norm(env.sim.ball_position()[:2] - ball[:2]) > 0.05  # it was hit
+    assert info["ball_contacts"] == 0 and not info["ball_touched"]

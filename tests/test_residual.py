@@ -159,5 +159,8 @@ def test_wbosc_residual_runs_the_released_policy_of_the_timing_and_says_when_non
     assert cli.main(["eval", "--controller", RESIDUAL_ENTRY, "--episodes", "1", "--seed", "4", "--noise", "none",
                      "--ball-obs", "oracle", "--no-randomize", "--quiet"]) == 0
     assert f"controller=policy:{tmp_path}" in capsys.readouterr().out
+    assert cli.main(["eval", "--controller", RESIDUAL_ENTRY, "--policy", str(untrained), "--episodes", "1", "--seed",
+                     "4", "--noise", "none", "--ball-obs", "oracle", "--no-randomize", "--quiet"]) == 0
+    assert f"controller=policy:{untrained}" in capsys.readouterr().out
     assert cli.main(["eval", "--controller", "wbosc-cp", "--policy", str(untrained)]) == 2
     assert "not with --controller wbosc-cp" in capsys.readouterr().err

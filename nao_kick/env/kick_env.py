@@ -241,6 +241,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         self.metadata = {**self.metadata, "render_fps": round(self.timing.control_hz)}
 
         self.sim = NaoSim(self.timing, scene="scene_kick_push" if isinstance(self.disturbance, Push) else "scene_kick")
+        self._infer_touches = not self.sim.has_projectile  # a thrown ball may move the ball too
         self.sensors = SensorModel(self.noise, self.timing.sensor_delay)
         self.randomizer = Randomizer(self.sim, randomize) if randomize else None
         self.ball_observer = make_ball_observer(ball_obs, self.sim.model, vision)
@@ -350,10 +351,10 @@ class NaoKickEnv(gym.Env, EzPickle):
             self._disturb()
         n = NUM_LOLA_JOINTS
         stiffness = action_to_stiffness(a[n:]) if self.control_stiffness else self._full_stiffness
-        # Contacts are watched at every physics step only while the ball rolls and a toe can reach it within one
-        # cycle. A ball at rest stays at rest unless touched: if it moves after the cycle, it was touched.
-        _, _, vx, vy = self.sim.ball_state_xy()
-        ball_resting = vx * vx + vy * vy < REST_SPEED * REST_SPEED
+        # Contacts are watched at every physics step only while the ball moves and a toe can reach it within one
+        # cycle. Where only the robot can move it (no projectile in the scene), a ball at rest stays at rest unless
+        # touched: if it moves after the cycle, it was touched.
+        ball_resting = self._infer_touches and self.sim.ball_resting(REST_SPEED)
         watch_ball = not ball_resting and self._toe_distance < _BALL_WATCH_DISTANCE
         result = self.sim.step(action_to_targets(a[:n]), stiffness, watch_ball)
         self._step_count += 1
@@ -369,7 +370,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         px, py, vx, vy = self.sim.ball_state_xy()
         t = self.sim.time
         up_z = self._torso_up_z()
-        touched = result.ball_touched or (ball_resting and vx * vx + vy * vy >= REST_SPEED * REST_SPEED)
+        touched = result.ball_touched or (ball_resting and not self.sim.ball_resting(REST_SPEED))
         new_touch = self.tracker.update(t, touched, (vx, vy), tilt_deg(up_z))
         fell_now = not self._fell and self._has_fallen(up_z)
         self._fell = self._fell or fell_now

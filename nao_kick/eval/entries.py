@@ -38,7 +38,8 @@ def entry_factory(entry: str) -> ControllerFactory:
         policy_dir = entry[len(POLICY_PREFIX):]
         read_card(policy_dir)
         return lambda spec: policy_controller(policy_dir, spec)
-    if entry == RESIDUAL_ENTRY:
+    if entry == RESIDUAL_ENTRY:  # resolved when the env's timing is known (records then carry no hash: the CLI
+        # resolves it first with resolve_entry)
         from nao_kick.training.policy_dir import policy_controller, released_policy_dir
 
         return lambda spec: policy_controller(released_policy_dir(spec.timing), spec)

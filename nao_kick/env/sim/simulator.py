@@ -67,6 +67,7 @@ class NaoSim:
             # views into this MjData's buffers (it lives as long as the sim): read every control cycle
             self._ball_xy_view = self.data.qpos[self._ball_qpos.start:self._ball_qpos.start + 2]
             self._ball_vxy_view = self.data.qvel[self._ball_qvel.start:self._ball_qvel.start + 2]
+            self._ball_qvel_view = self.data.qvel[self._ball_qvel]
         self.has_projectile = mjcf.PROJECTILE_BODY in {m.body(i).name for i in range(m.nbody)}
         if self.has_projectile:
             joint = m.joint(mjcf.PROJECTILE_BODY)
@@ -152,6 +153,13 @@ class NaoSim:
         """Ball x, y [m] and vx, vy [m/s] in the world, as floats."""
         (px, py), (vx, vy) = self._ball_xy_view.tolist(), self._ball_vxy_view.tolist()
         return px, py, vx, vy
+
+    def ball_resting(self, speed: float) -> bool:
+        """Whether the ball moves slower than ``speed`` [m/s] over the ground and spins slower than ``speed`` / its
+        radius [rad/s] (its vertical speed aside: it settles onto the carpet with a few mm/s)."""
+        vx, vy, _, wx, wy, wz = self._ball_qvel_view.tolist()
+        limit = speed * speed
+        return vx * vx + vy * vy < limit and (wx * wx + wy * wy + wz * wz) * nao.BALL_RADIUS * nao.BALL_RADIUS < limit
 
     def torso_position(self) -> np.ndarray:
         return self.data.qpos[:3].copy()
