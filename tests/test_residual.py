@@ -150,6 +150,9 @@ def test_wbosc_residual_runs_the_released_policy_of_the_timing_and_says_when_non
         resolve_entry(RESIDUAL_ENTRY, "v5")
     with pytest.raises(ValueError, match="no released policy for timing 'v7'"):
         resolve_entry(RESIDUAL_ENTRY, "v7")
+    assert cli.main(["leaderboard", "--protocol", "v6", "--entries", f"wbosc-cmm,{RESIDUAL_ENTRY}",
+                     "--out", str(tmp_path / "lb"), "--quiet"]) == 2  # resolved at the protocol's timing, first
+    assert "timing 'v6' is not released" in capsys.readouterr().err and not (tmp_path / "lb").exists()
     shutil.copytree(untrained, tmp_path / policy_dir.RELEASED_POLICIES["v5"])
     assert resolve_entry(RESIDUAL_ENTRY, "v5") == policy_entry(tmp_path / policy_dir.RELEASED_POLICIES["v5"])
     assert resolve_entry("wbosc-cmm", "v5") == "wbosc-cmm"
