@@ -118,6 +118,42 @@ def test_priorities_are_strict_and_the_support_does_not_move(dyn, contacts):
                                        rtol=1e-5, atol=1e-6)  # exact up to the 1e-10 relative regularization
 
 
+def _sole_cop(dyn, frame, force):
+    """The CoP (x, y) [m] of a sole's contact wrench (world axes at its origin) in its yaw-turned frame."""
+    rotation = dyn.frame_pose(frame).rotation
+    yaw = np.arctan2(rotation[1, 0], rotation[0, 0])
+    ex, ey = np.array((np.cos(yaw), np.sin(yaw), 0.0)), np.array((-np.sin(yaw), np.cos(yaw), 0.0))
+    return np.array((-ey @ force[3:6], ex @ force[3:6])) / force[2]
+
+
+def test_the_support_cop_is_kept_in_its_box_and_the_dynamics_still_hold(dyn):
+    """On one foot the solved CoP may lie anywhere; with a box it lies in the box (at the bound of each axis it
+    left), the accelerations still obey A q̈ + b + g = UᵀΓ + J_sᵀ F_s and keep the support still, and a box the
+    free CoP lies in changes nothing."""
+    frame = dyn.frame_id("l_sole")
+    outside = 0
+    for _ in _random_states(dyn, 11, 12):
+        tasks = _tasks(dyn)
+        free = solve(dyn, [frame], tasks)
+        cop = _sole_cop(dyn, frame, free.contact_force)
+        if free.contact_force[2] <= 0:
+            continue
+        roomy = solve(dyn, [frame], tasks, cop_box=(cop - 0.01, cop + 0.01))
+        np.testing.assert_array_equal(roomy.torque, free.torque)
+        box = (np.array((0.0, -0.01)), np.array((0.06, 0.02)))
+        left = (cop < box[0]) | (cop > box[1])
+        outside += bool(left.any())
+        sol = solve(dyn, [frame], tasks, cop_box=box)
+        bounded = _sole_cop(dyn, frame, sol.contact_force)
+        assert np.all(bounded >= box[0] - 1e-9) and np.all(bounded <= box[1] + 1e-9)
+        np.testing.assert_allclose(bounded[left], np.clip(cop, *box)[left], atol=1e-9)
+        Js, Js_drift = support_jacobian(dyn, [frame])
+        residual = dyn.M @ sol.qdd + dyn.nle - dyn.U.T @ sol.torque - Js.T @ sol.contact_force
+        assert np.linalg.norm(residual) <= 1e-7 * max(1.0, np.linalg.norm(dyn.nle))
+        assert np.linalg.norm(Js @ sol.qdd + Js_drift) <= 1e-8 * max(1.0, np.linalg.norm(sol.qdd))
+    assert outside >= 6  # the box was a constraint, not a formality
+
+
 def test_static_wbosc_torque_is_gravity_compensation(dyn):
     """Hanging from the torso with no task motion, the torques are the joint gravity torques."""
     q, _ = _random_state(dyn, np.random.default_rng(7))

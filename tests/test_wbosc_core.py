@@ -93,20 +93,23 @@ def test_core_dynamics_terms_equal_pinocchio_in_python(dyn, core):
 @needs_core
 @pytest.mark.parametrize("single", [True, False], ids=["single-support", "double-support"])
 def test_core_solve_equals_the_python_solve(dyn, core, single):
+    """Free, and with the single support's CoP bounded (a box it leaves: an equality above the tasks, whose
+    solve amplifies rounding more, hence the looser tolerance)."""
     rng = np.random.default_rng(1)
     contacts = [dyn.frame_id("l_sole")] + ([] if single else [dyn.frame_id("r_sole")])
     for q, v in _states(dyn, 2, 6, 0.05):
         tasks = _tasks(dyn, rng, single)
-        reference = solve(dyn, contacts, tasks)
-        core.update(q, v)
-        torque, qdd = compiled.solve(core, contacts, tasks)
-        scale = np.abs(reference.torque).max()
-        np.testing.assert_allclose(torque, reference.torque, atol=1e-7 * scale)
-        np.testing.assert_allclose(qdd, reference.qdd, atol=1e-7 * np.abs(reference.qdd).max())
-        np.testing.assert_allclose(core.contact_force, reference.contact_force,
-                                   atol=1e-7 * np.abs(reference.contact_force).max())
-        np.testing.assert_allclose(core.P, reference.P, atol=1e-9 * np.abs(reference.P).max())
-        assert len(core.task_torques) == len(tasks)
+        for box, rtol in ((None, 1e-7), ((np.array((0.0, -0.01)), np.array((0.06, 0.02))), 2e-6)):
+            reference = solve(dyn, contacts, tasks, cop_box=box)
+            core.update(q, v)
+            torque, qdd = compiled.solve(core, contacts, tasks, cop_box=box)
+            scale = np.abs(reference.torque).max()
+            np.testing.assert_allclose(torque, reference.torque, atol=rtol * scale)
+            np.testing.assert_allclose(qdd, reference.qdd, atol=rtol * np.abs(reference.qdd).max())
+            np.testing.assert_allclose(core.contact_force, reference.contact_force,
+                                       atol=rtol * np.abs(reference.contact_force).max())
+            np.testing.assert_allclose(core.P, reference.P, atol=1e-9 * np.abs(reference.P).max())
+            assert len(core.task_torques) == len(tasks)
 
 
 @needs_core
@@ -166,6 +169,7 @@ CYCLE_VARIANTS = {"cmm-blackbox": ("v5", False, "oracle", {}),
                   "torso-below-kick-without-balance": ("v5", False, "oracle", {"torso_below_kick": True,
                                                                                "balance_enabled": False}),
                   "no-torso-task": ("v5", False, "oracle", {"torso_gains": None}),
+                  "support-cop-bounded": ("v5", False, "oracle", {"support_cop_margin": 0.0}),
                   "vision-model-support-steps": ("v5", False, "vision_model",
                                                  {"support_steps": ((0.02, 0.0), (-0.03, 0.0))})}
 

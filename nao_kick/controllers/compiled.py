@@ -96,10 +96,12 @@ class CompiledEstimator:
         return self._core.support
 
 
-def solve(core: _wbosc_core.NaoCore, contact_frames: list[int], tasks: list[Task]) -> tuple[np.ndarray, np.ndarray]:
-    """``wbosc.solve`` on the core (``core.update`` first): the torques (25, LoLA order) [N·m] and the
-    constrained accelerations q̈ (nv) they produce."""
-    return core.solve(contact_frames, [task_spec(task) for task in tasks])
+def solve(core: _wbosc_core.NaoCore, contact_frames: list[int], tasks: list[Task],
+          cop_box: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``wbosc.solve`` on the core (``core.update`` first; no contact accelerations): the torques (25, LoLA order)
+    [N·m] and the constrained accelerations q̈ (nv) they produce."""
+    box = _NO_VECTOR if cop_box is None else np.concatenate(cop_box)
+    return core.solve(contact_frames, [task_spec(task) for task in tasks], _NO_VECTOR, box)
 
 
 def task_spec(task: Task) -> tuple:

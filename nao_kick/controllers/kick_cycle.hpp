@@ -86,6 +86,8 @@ struct CycleConfig {
   std::array<int, 2> soles{};  // sole frames
   double support_com_x = 0, crouch = 0, step_com_inward = 0, sole_center_x = 0, sole_center_y_outboard = 0;
   Vec2 sole_half = Vec2::Zero();  // half the sole, less the CoP margin
+  std::vector<VectorXd> cop_boxes;  // per sole: (lo_x, lo_y, hi_x, hi_y) [m] of its CoP on one foot, sole frame
+                                    // (WboscConfig.support_cop_margin); empty: the CoP is free
   // interface (interfaces.py): black box, or integration (drift correction, lookahead [cycles], pure)
   bool integration = false, pure = false;
   double drift_correction = 0.5, lookahead = 1.0;
@@ -319,7 +321,7 @@ class KickCycle {
   void replay() {
     if (last_tasks_.empty()) throw std::runtime_error("KickCycle.replay: no cycle solved yet");
     core_.update(last_q_, last_v_);
-    core_.solve(last_contacts_, last_tasks_, last_contact_acc_);
+    core_.solve(last_contacts_, last_tasks_, last_contact_acc_, last_cop_box_);
   }
 
   std::pair<VectorXd, VectorXd> last_state() const { return {last_q_, last_v_}; }
@@ -440,7 +442,8 @@ class KickCycle {
     last_contacts_ = contacts;
     last_tasks_ = tasks;
     last_contact_acc_ = contact_acc;
-    std::tie(torque, qdd) = core_.solve(contacts, tasks, contact_acc);
+    last_cop_box_ = r.single && !c_.cop_boxes.empty() ? c_.cop_boxes[r.stance] : VectorXd();
+    std::tie(torque, qdd) = core_.solve(contacts, tasks, contact_acc, last_cop_box_);
     return std::isfinite(torque.sum() + qdd.sum());
   }
 
@@ -516,7 +519,7 @@ class KickCycle {
   VectorXd last_q_, last_v_;
   std::vector<int> last_contacts_;
   std::vector<TaskSpec> last_tasks_;
-  VectorXd last_contact_acc_;
+  VectorXd last_contact_acc_, last_cop_box_;
   int failures_ = 0;
   double delay_ = 0.0;  // [s] the plan's clock behind the episode's (plan_time)
   std::optional<double> waiting_since_;

@@ -15,10 +15,17 @@ c_k = J_k q̈₀ + J̇_k v. Tasks are solved in priority order with the metric W
 
 so T_j Γ_k = 0 for j < k (the projector acts on the left, whatever the inverse): a task's torque never
 accelerates a higher-priority task. Γ = Σ Γ_k.
+
+The support constraint alone lets the ground pull and twist: on one foot the solution may ask the ground for a
+CoP far outside the sole (up to 0.5 m in the randomized robot's kicks), which the real foot answers by tipping
+onto an edge. With ``cop_box`` the single support sole's CoP p = (−m_y, m_x)/f_z (its contact wrench F_s = F₀ − G Γ,
+sole axes) is kept in the box: each violated bound becomes an equality a·F_s = 0 on Γ, C Γ = d, solved above every
+task (Γ₀ = W Cᵀ (C W Cᵀ)⁻¹ d, N₀ = I − W Cᵀ (C W Cᵀ)⁻¹ C), and the tasks are solved again under it.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -54,10 +61,59 @@ def support_jacobian(dyn: NaoDynamics, contact_frames: list[int]) -> tuple[np.nd
     return np.vstack(rows), np.concatenate(drift)
 
 
+def _prioritize(tasks: list[Task], terms: list[tuple[np.ndarray, np.ndarray]], P: np.ndarray, W: np.ndarray,
+                torque: np.ndarray, projector: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The tasks' torques in priority order, from the torque and null-space projector of what is above them;
+    ``terms``: each task's T = J P and the residual ẍ* − c at zero torque."""
+    task_torques = []
+    last = len(tasks) - 1
+    for k, (task, (T, residual0)) in enumerate(zip(tasks, terms, strict=True)):
+        residual = residual0 - T @ torque
+        T_tilde = T @ projector
+        WTt = W @ T_tilde.T
+        inertia = T_tilde @ WTt
+        if k == last:  # typically the posture: rank-deficient once projected, so a true pseudo-inverse
+            lam = _psd_pinv(inertia)
+        else:
+            lam = np.linalg.inv(inertia + (REGULARIZATION * np.trace(inertia) / task.dim + 1e-14) * np.eye(task.dim))
+        gain = WTt @ lam  # dynamically consistent generalized inverse of T̃
+        gamma = projector @ (gain @ residual)
+        if k < last:
+            projector = projector - (projector @ gain) @ T_tilde
+        torque = torque + gamma
+        task_torques.append(gamma)
+    return torque, task_torques
+
+
+def _cop_rows(force: np.ndarray, yaw: float, cop_box: tuple[np.ndarray, np.ndarray], bounded: dict[int, np.ndarray]
+              ) -> bool:
+    """Add to ``bounded`` (axis → row a with a·F_s = 0) the CoP bounds that ``force`` (the sole's wrench, world axes
+    at its origin) violates on axes not yet bounded; whether any was added."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    ex, ey, ez = np.array((c, s, 0.0)), np.array((-s, c, 0.0)), np.array((0.0, 0.0, 1.0))
+    fz = float(ez @ force[:3])
+    if fz <= 0.0:  # the foot is pulled, not pressed: no CoP to bound
+        return False
+    cop = (-float(ey @ force[3:6]) / fz, float(ex @ force[3:6]) / fz)
+    added = False
+    for axis, moment_row in ((0, -ey), (1, ex)):  # p_x f_z = −m_y, p_y f_z = m_x
+        if axis in bounded:
+            continue
+        lo, hi = cop_box[0][axis], cop_box[1][axis]
+        bound = hi if cop[axis] > hi else lo if cop[axis] < lo else None
+        if bound is not None:
+            bounded[axis] = np.concatenate((-bound * ez, moment_row))
+            added = True
+    return added
+
+
 def solve(dyn: NaoDynamics, contact_frames: list[int], tasks: list[Task],
-          contact_acceleration: np.ndarray | None = None) -> WboscSolution:
+          contact_acceleration: np.ndarray | None = None,
+          cop_box: tuple[np.ndarray, np.ndarray] | None = None) -> WboscSolution:
     """Torques for ``tasks`` (highest priority first) under the support constraint; ``dyn.update`` first.
-    ``contact_acceleration``: the support frames' desired accelerations (6 per frame; default 0)."""
+    ``contact_acceleration``: the support frames' desired accelerations (6 per frame; default 0). ``cop_box``:
+    (lo, hi) [m] of the CoP in the sole frame of a single support foot (x forward, y left, turned by the sole's
+    yaw), enforced above every task; None, or two support feet: the CoP is left free."""
     A_inv = dyn.M_inv
     Js, Js_drift = support_jacobian(dyn, contact_frames)
     if contact_acceleration is not None:
@@ -79,28 +135,23 @@ def solve(dyn: NaoDynamics, contact_frames: list[int], tasks: list[Task],
     # Φ* is singular in double support (internal forces between the feet move nothing): a small damping
     # keeps W = (Φ* + εI)⁻¹ equal to Φ*⁺ on the range of Φ*, where every task torque lies.
     W = np.linalg.inv(phi + (REGULARIZATION * np.trace(phi) / n_act) * np.eye(n_act))
-
-    projector = np.eye(n_act)
-    torque = np.zeros(n_act)
-    task_torques = []
-    last = len(tasks) - 1
-    for k, task in enumerate(tasks):
+    terms = []
+    for task in tasks:
         J = task.compute_jacobian(dyn)
-        T = J @ P
-        residual = task.desired_acceleration(dyn, J) - (J @ qdd0 + task.compute_drift(dyn)) - T @ torque
-        T_tilde = T @ projector
-        WTt = W @ T_tilde.T
-        inertia = T_tilde @ WTt
-        if k == last:  # typically the posture: rank-deficient once projected, so a true pseudo-inverse
-            lam = _psd_pinv(inertia)
-        else:
-            lam = np.linalg.inv(inertia + (REGULARIZATION * np.trace(inertia) / task.dim + 1e-14) * np.eye(task.dim))
-        gain = WTt @ lam  # dynamically consistent generalized inverse of T̃
-        gamma = projector @ (gain @ residual)
-        if k < last:
-            projector = projector - (projector @ gain) @ T_tilde
-        torque = torque + gamma
-        task_torques.append(gamma)
+        terms.append((J @ P, task.desired_acceleration(dyn, J) - (J @ qdd0 + task.compute_drift(dyn))))
+    torque, task_torques = _prioritize(tasks, terms, P, W, np.zeros(n_act), np.eye(n_act))
+    G = lam_s @ AJt.T[:, act]  # F_s = F₀ − G Γ
+    force0 = lam_s @ (AJt.T @ dyn.nle - Js_drift)
+    if cop_box is not None and len(contact_frames) == 1:
+        rotation = dyn.frame_pose(contact_frames[0]).rotation
+        yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+        bounded: dict[int, np.ndarray] = {}
+        while _cop_rows(force0 - G @ torque, yaw, cop_box, bounded):  # at most twice: x, then y (or both at once)
+            rows = np.zeros((len(bounded), len(force0)))
+            rows[:, :6] = np.array(list(bounded.values()))
+            C, d = rows @ G, rows @ force0
+            WCt = W @ C.T
+            gain = WCt @ np.linalg.inv(C @ WCt)
+            torque, task_torques = _prioritize(tasks, terms, P, W, gain @ d, np.eye(n_act) - gain @ C)
     qdd = P @ torque + qdd0
-    force = lam_s @ (AJt.T @ (dyn.nle - dyn.U.T @ torque) - Js_drift)
-    return WboscSolution(torque, task_torques, qdd, P, qdd0, force)
+    return WboscSolution(torque, task_torques, qdd, P, qdd0, force0 - G @ torque)

@@ -26,7 +26,7 @@ PYBIND11_MODULE(_wbosc_core, m) {
       .def("frame_jacobian", &NaoCore::frame_jacobian, py::arg("frame"))
       .def("frame_drift", &NaoCore::frame_drift, py::arg("frame"))
       .def("solve", &NaoCore::solve, py::arg("contacts"), py::arg("tasks"),
-           py::arg("contact_acceleration") = VectorXd())
+           py::arg("contact_acceleration") = VectorXd(), py::arg("cop_box") = VectorXd())
       .def_property_readonly("mass", &NaoCore::mass)
       .def_property_readonly("q", &NaoCore::q)
       .def_property_readonly("v", &NaoCore::v)
@@ -93,6 +93,7 @@ PYBIND11_MODULE(_wbosc_core, m) {
       .def_readwrite("ball_radius", &CycleConfig::ball_radius)
       .def_readwrite("soles", &CycleConfig::soles)
       .def_readwrite("support_com_x", &CycleConfig::support_com_x)
+      .def_readwrite("cop_boxes", &CycleConfig::cop_boxes)
       .def_readwrite("crouch", &CycleConfig::crouch)
       .def_readwrite("step_com_inward", &CycleConfig::step_com_inward)
       .def_readwrite("sole_center_x", &CycleConfig::sole_center_x)

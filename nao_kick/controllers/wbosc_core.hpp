@@ -240,9 +240,13 @@ class NaoCore {
   }
 
   // ------------------------------------------------------------------ solve (wbosc.solve)
+  // cop_box: empty, or (lo_x, lo_y, hi_x, hi_y) [m] of the single support sole's CoP in its frame (wbosc.solve)
   std::pair<VectorXd, VectorXd> solve(const std::vector<int>& contacts, const std::vector<TaskSpec>& tasks,
-                                      const VectorXd& contact_acceleration = VectorXd()) {
+                                      const VectorXd& contact_acceleration = VectorXd(),
+                                      const VectorXd& cop_box = VectorXd()) {
     const int n_rows = 6 * static_cast<int>(contacts.size()) + static_cast<int>(coupled_.size());
+    if (cop_box.size() != 0 && cop_box.size() != 4)
+      throw std::invalid_argument("NaoCore.solve: cop_box needs lo_x, lo_y, hi_x, hi_y");
     MatrixXd js = MatrixXd::Zero(n_rows, nv_);
     VectorXd js_drift = VectorXd::Zero(n_rows);
     for (size_t c = 0; c < contacts.size(); ++c) {
@@ -272,19 +276,15 @@ class NaoCore {
     for (int i = 0; i < n_act_; ++i) phi.row(i) = p_.row(lola_v_[i]);
     const MatrixXd w = spd_inverse(phi + (kRegularization * phi.trace() / n_act_) * MatrixXd::Identity(n_act_, n_act_));
 
-    // the projector N starts as I: until a task has projected it, its products are skipped (they are exact copies)
-    MatrixXd projector = MatrixXd::Identity(n_act_, n_act_);
-    bool projected = false;
-    VectorXd torque = VectorXd::Zero(n_act_);
-    task_torques_.clear();
-    MatrixXd t, t_tilde, wtt, inertia;
-    VectorXd residual, gamma;
+    // each task's T = J P and its residual ẍ* − c at zero torque
+    std::vector<MatrixXd> ts(tasks.size());
+    std::vector<VectorXd> residuals(tasks.size());
     for (size_t k = 0; k < tasks.size(); ++k) {
       const auto& [kind, frame, rows, kp, kd, target, rotation, v_ref, a_ref] = tasks[k];
       VectorXd drift, error, task_velocity, task_qdd0;
       if (kind == kPosture) {  // J = U: T = U P = Φ*, J v and J q̈₀ the actuated entries
         if (target.size() != n_act_) throw std::invalid_argument("NaoCore.solve: posture target needs 25 angles");
-        t = phi;
+        ts[k] = phi;
         error.resize(n_act_);
         task_velocity.resize(n_act_);
         task_qdd0.resize(n_act_);
@@ -297,43 +297,57 @@ class NaoCore {
       } else {
         MatrixXd jac;
         task_terms(kind, frame, rows, target, rotation, jac, drift, error);
-        t.noalias() = jac * p_;
+        ts[k].noalias() = jac * p_;
         task_velocity.noalias() = jac * v_;
         task_qdd0.noalias() = jac * qdd0_;
       }
-      const Eigen::Index dim = t.rows();
+      const Eigen::Index dim = ts[k].rows();
       if (v_ref.size() != dim || a_ref.size() != dim)
         throw std::invalid_argument("NaoCore.solve: task " + std::to_string(k) + " references have the wrong size");
-      residual = a_ref + kp * error + kd * (v_ref - task_velocity) - (task_qdd0 + drift);
-      residual.noalias() -= t * torque;
-      if (projected) t_tilde.noalias() = t * projector;
-      else t_tilde = t;
-      wtt.noalias() = w * t_tilde.transpose();
-      inertia.noalias() = t_tilde * wtt;
-      if (k + 1 == tasks.size()) {  // typically the posture: rank-deficient once projected
-        gamma.noalias() = wtt * psd_lstsq(inertia, residual);
-        if (projected) gamma = projector * gamma;
-      } else {
-        const MatrixXd lam =
-            spd_inverse(inertia + (kRegularization * inertia.trace() / dim + 1e-14) * MatrixXd::Identity(dim, dim));
-        const MatrixXd gain = wtt * lam;
-        gamma.noalias() = gain * residual;
-        if (projected) {
-          gamma = projector * gamma;
-          const MatrixXd projected_gain = projector * gain;
-          projector.noalias() -= projected_gain * t_tilde;
-        } else {
-          projector.noalias() -= gain * t_tilde;
-          projected = true;
+      residuals[k] = a_ref + kp * error + kd * (v_ref - task_velocity) - (task_qdd0 + drift);
+    }
+    VectorXd torque = prioritize(ts, residuals, w, VectorXd::Zero(n_act_), nullptr);
+
+    // F_s = F₀ − G Γ; the single support sole's CoP kept in cop_box (wbosc._cop_rows)
+    MatrixXd g(n_rows, n_act_);
+    for (int i = 0; i < n_act_; ++i) g.col(i) = lam_s_ * ajt.transpose().col(lola_v_[i]);
+    const VectorXd force0 = lam_s_ * (ajt.transpose() * nle_ - js_drift);
+    if (cop_box.size() == 4 && contacts.size() == 1) {
+      const double yaw = yaw_of(data_.oMf[contacts[0]].rotation());
+      const Vec3 ex(std::cos(yaw), std::sin(yaw), 0.0), ey(-std::sin(yaw), std::cos(yaw), 0.0), ez(0.0, 0.0, 1.0);
+      std::array<bool, 2> bounded{false, false};
+      std::vector<Eigen::Matrix<double, 6, 1>> bound_rows;
+      while (true) {
+        const VectorXd force = force0 - g * torque;
+        const double fz = ez.dot(force.head<3>());
+        if (!(fz > 0.0)) break;  // the foot is pulled, not pressed: no CoP to bound
+        const double cop[2] = {-ey.dot(force.segment<3>(3)) / fz, ex.dot(force.segment<3>(3)) / fz};
+        bool added = false;
+        for (int axis = 0; axis < 2; ++axis) {  // p_x f_z = −m_y, p_y f_z = m_x
+          if (bounded[axis]) continue;
+          const double lo = cop_box(axis), hi = cop_box(2 + axis);
+          if (!(cop[axis] > hi || cop[axis] < lo)) continue;
+          const double bound = cop[axis] > hi ? hi : lo;
+          Eigen::Matrix<double, 6, 1> row;
+          row.head<3>() = -bound * ez;
+          row.tail<3>() = axis == 0 ? Vec3(-ey) : ex;
+          bound_rows.push_back(row);
+          bounded[axis] = added = true;
         }
+        if (!added) break;
+        MatrixXd rows = MatrixXd::Zero(static_cast<Eigen::Index>(bound_rows.size()), n_rows);
+        for (size_t i = 0; i < bound_rows.size(); ++i) rows.row(i).head<6>() = bound_rows[i].transpose();
+        const MatrixXd c = rows * g;
+        const VectorXd d = rows * force0;
+        const MatrixXd wct = w * c.transpose();
+        const MatrixXd gain = wct * spd_inverse(c * wct);
+        MatrixXd projector = MatrixXd::Identity(n_act_, n_act_);
+        projector.noalias() -= gain * c;
+        torque = prioritize(ts, residuals, w, gain * d, &projector);
       }
-      torque += gamma;
-      task_torques_.push_back(gamma);
     }
     qdd_ = p_ * torque + qdd0_;
-    VectorXd generalized = nle_;
-    for (int i = 0; i < n_act_; ++i) generalized(lola_v_[i]) -= torque(i);
-    contact_force_ = lam_s_ * (ajt.transpose() * generalized - js_drift);
+    contact_force_ = force0 - g * torque;
     return {torque, qdd_};
   }
 
@@ -362,6 +376,47 @@ class NaoCore {
   const std::vector<int>& lola_v_indices() const { return lola_v_; }
 
  private:
+  // the tasks' torques in priority order (wbosc._prioritize) from a torque and null-space projector of what is above
+  // them (nullptr: I, its products skipped, they are exact copies); the sum, task_torques_ each task's
+  VectorXd prioritize(const std::vector<MatrixXd>& ts, const std::vector<VectorXd>& residuals, const MatrixXd& w,
+                      VectorXd torque, const MatrixXd* start) {
+    MatrixXd projector = start ? *start : MatrixXd::Identity(n_act_, n_act_);
+    bool projected = start != nullptr;
+    task_torques_.clear();
+    MatrixXd t_tilde, wtt, inertia;
+    VectorXd residual, gamma;
+    for (size_t k = 0; k < ts.size(); ++k) {
+      const MatrixXd& t = ts[k];
+      const Eigen::Index dim = t.rows();
+      residual = residuals[k];
+      residual.noalias() -= t * torque;
+      if (projected) t_tilde.noalias() = t * projector;
+      else t_tilde = t;
+      wtt.noalias() = w * t_tilde.transpose();
+      inertia.noalias() = t_tilde * wtt;
+      if (k + 1 == ts.size()) {  // typically the posture: rank-deficient once projected
+        gamma.noalias() = wtt * psd_lstsq(inertia, residual);
+        if (projected) gamma = projector * gamma;
+      } else {
+        const MatrixXd lam =
+            spd_inverse(inertia + (kRegularization * inertia.trace() / dim + 1e-14) * MatrixXd::Identity(dim, dim));
+        const MatrixXd gain = wtt * lam;
+        gamma.noalias() = gain * residual;
+        if (projected) {
+          gamma = projector * gamma;
+          const MatrixXd projected_gain = projector * gain;
+          projector.noalias() -= projected_gain * t_tilde;
+        } else {
+          projector.noalias() -= gain * t_tilde;
+          projected = true;
+        }
+      }
+      torque += gamma;
+      task_torques_.push_back(gamma);
+    }
+    return torque;
+  }
+
   static std::array<double, 2> foot_loads(const VectorXd& fsr) {  // estimation.foot_loads [kg]
     if (fsr.size() != 8) throw std::invalid_argument("NaoCore: the FSR reading needs 8 values");
     return {fsr(0) + fsr(1) + fsr(2) + fsr(3), fsr(4) + fsr(5) + fsr(6) + fsr(7)};

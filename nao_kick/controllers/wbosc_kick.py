@@ -57,6 +57,7 @@ PLAN_FEATURES = (*(f"phase_{p}" for p in KICK_PHASES), "stepping", "kick_foot", 
                  "kick_clock_s")
 SWING_PHASES = ("swing", "strike", "wrap")  # the kick leg swings (balance's swing_free_axes, torso_swing_gains)
 SUPPORT_MARGIN = 0.015  # [m] the desired CoP stays this far inside the sole
+MAX_COP_MARGIN = 0.05  # [m] WboscConfig.support_cop_margin's range, either side of the sole's edge
 MAX_TORSO_LEAN = 0.5  # [rad] the most a config may ask the torso to lean before the strike
 MAX_TOUCHDOWN_WAIT = 0.5  # [s] the longest the plan waits for a late foot to touch down
 POSITION_JOINTS = ("LElbowYaw", "RElbowYaw", "LWristYaw", "RWristYaw", "LHand", "RHand")  # see WboscConfig
@@ -119,6 +120,12 @@ class WboscConfig:
     torso_lean: float = 0.1  # [rad] the torso leans forward this far by the end of the retraction and is back
     # upright at the end of the recovery: the swing then tilts it back from forward, not from upright
     torso_below_kick: bool = False  # the torso-upright task below the kick foot (else right below balance)
+    support_cop_margin: float | None = -0.03  # [m] on one foot, the solve keeps the support sole's CoP this far
+    # inside its edges (negative: outside; wbosc.solve's cop_box); None: the CoP is free — in the randomized robot's
+    # kicks the solve then asked for CoPs up to 0.5 m outside the sole, the foot tipped onto an edge, and every fall
+    # of v1's default conditions on the tuning seeds 5000–5199 came after a support foot tipped > 30°. The model's
+    # CoP is not the body's: bounded at the edge (0) the kick fell in 13 % of those episodes, at −0.01 / −0.02 /
+    # −0.03 / −0.04 m in 1 / 0 / 0.5 / 1 % (5000–5399: free 3.25 %), success 44–50 % throughout (free 49 %)
     contact_gains: tuple[float, float] = (100.0, 20.0)  # [1/s², 1/s] the feet on the ground held to where they
     # stand (flat, where they touched down): the support constraint's stabilization (see _contact_accelerations)
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
@@ -162,6 +169,9 @@ class WboscConfig:
             raise ValueError(f"prediction_horizon_s must be in [0, 0.1] s, got {self.prediction_horizon_s}")
         if self.strike_speed is not None and not self.strike_speed > 0:
             raise ValueError(f"strike_speed must be > 0 m/s, got {self.strike_speed}")
+        if self.support_cop_margin is not None and not abs(self.support_cop_margin) <= MAX_COP_MARGIN:
+            raise ValueError(f"support_cop_margin must be within ±{MAX_COP_MARGIN} m of the sole's edge, "
+                             f"got {self.support_cop_margin}")
         for step in self.support_steps:
             if len(step) != 2 or not (abs(step[0]) <= MAX_SUPPORT_STEP and 0.0 <= step[1] <= MAX_SUPPORT_STEP):
                 raise ValueError(f"support_steps: each a (forward, outward ≥ 0) pair within {MAX_SUPPORT_STEP} m, "
@@ -173,6 +183,14 @@ class WboscConfig:
 
 
 _SOLE_HALF = np.array(nao.SOLE_SIZE) / 2 - SUPPORT_MARGIN  # [m] half the sole, less the CoP margin
+
+
+def sole_cop_box(side: float, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """The CoP box (lo, hi) [m] of a sole in its own frame (x forward, y left), ``margin`` inside its edges;
+    ``side`` +1 left, −1 right."""
+    middle = np.array((nao.SOLE_CENTER_X, side * nao.SOLE_CENTER_Y_OUTBOARD))
+    half = np.array(nao.SOLE_SIZE) / 2 - margin
+    return middle - half, middle + half
 
 
 def _sole_box(center: np.ndarray, side: float) -> tuple[np.ndarray, np.ndarray]:
@@ -224,6 +242,11 @@ class WboscKickController:
         self._stiffness_action = np.ones(spec.action_size - NUM_LOLA_JOINTS) if spec.control_stiffness else None
         self.cycle = compiled.make_kick_cycle(self.core, **self._cycle_settings()) if use_core else None
 
+    def _cop_boxes(self) -> list[np.ndarray]:
+        """Each sole's CoP box (lo_x, lo_y, hi_x, hi_y) [m] on one foot (``sole_cop_box``); [] if the CoP is free."""
+        margin = self.config.support_cop_margin
+        return [] if margin is None else [np.concatenate(sole_cop_box(side, margin)) for side in (1.0, -1.0)]
+
     def _cycle_settings(self) -> dict:
         """The compiled cycle's constants (``CycleConfig`` in kick_cycle.hpp): this controller's."""
         c, b, i, s = self.config, self.balance, self.interface, self.spec.observation_layout
@@ -253,7 +276,8 @@ class WboscKickController:
                 "ball_radius": nao.BALL_RADIUS, "soles": [self.soles["left"], self.soles["right"]],
                 "support_com_x": c.support_com_x, "crouch": CROUCH, "step_com_inward": STEP_COM_INWARD,
                 "sole_center_x": nao.SOLE_CENTER_X, "sole_center_y_outboard": nao.SOLE_CENTER_Y_OUTBOARD,
-                "sole_half": _SOLE_HALF, "integration": isinstance(i, IntegrationInterface), **integration,
+                "sole_half": _SOLE_HALF, "cop_boxes": self._cop_boxes(),
+                "integration": isinstance(i, IntegrationInterface), **integration,
                 "K": i.K, "D": i.D, "home": HOME, "lower": LOWER, "upper": UPPER,
                 "stiffness_actions": 0 if self._stiffness_action is None else len(self._stiffness_action)}
 
@@ -522,10 +546,12 @@ class WboscKickController:
             else:
                 tasks = [*upper, task] if self.config.balance_first else [task, *upper]
         tasks.append(self.posture)
+        margin = self.config.support_cop_margin
+        cop_box = sole_cop_box(side_sign(r.stance), margin) if r.single and margin is not None else None
         self.last_problem = (q, v, contacts, tasks)
         try:
             with np.errstate(over="ignore", invalid="ignore"):  # a diverged estimate: non-finite, caught below
-                sol = solve(dyn, contacts, tasks, self._contact_accelerations(contacts, v))
+                sol = solve(dyn, contacts, tasks, self._contact_accelerations(contacts, v), cop_box)
         except np.linalg.LinAlgError:
             return None
         torque, qdd = sol.torque, sol.qdd
