@@ -227,7 +227,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             if key != "by_backend":
                 print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
         for backend, row in out["by_backend"].items():
-            print(f"  {backend:9s} step median {row['wbosc_step_us_median']:6.0f} µs  p99 "
+            print(f"  {backend:17s} step median {row['wbosc_step_us_median']:6.0f} µs  p99 "
                   f"{row['wbosc_step_us_p99']:6.0f} µs  (update + solve {row['solve_us_median']:4.0f} µs, warm "
                   f"{row['solve_us_warm'] or float('nan'):4.0f} µs)  "
                   f"env {row['env_steps_per_s_with_wbosc']:5.0f} steps/s")

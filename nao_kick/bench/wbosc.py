@@ -14,7 +14,8 @@ candidates, then a support step) is timed over the standard scenario's first epi
 
 Both backends (``WboscConfig.backend``) run side by side in one run, the compiled core where it is built: the
 headline figures are the default backend's (``auto``), ``by_backend`` has each and ``speedup_vs_python`` their
-step-median ratio.
+step-median ratio; ``<backend>-cop-free`` is the default backend again with the support CoP left free
+(``WboscConfig.support_cop_margin=None``): the bound's cost, in the same run.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ def run(episodes: int = 3, balance: str = "cmm", interface: str = "blackbox") ->
     backends = ("python", "compiled") if compiled.available() else ("python",)
     by_backend = {b: _measure(b, episodes, balance, interface) for b in backends}
     default = "compiled" if compiled.available() else "python"
+    by_backend[f"{default}-cop-free"] = _measure(default, episodes, balance, interface, support_cop_margin=None)
     speedup = by_backend["python"]["wbosc_step_us_median"] / by_backend[default]["wbosc_step_us_median"]
     return {"benchmark": "wbosc", "balance": balance, "interface": interface, "episodes": episodes,
             "backend": default, **by_backend[default], "speedup_vs_python": speedup, "by_backend": by_backend}
@@ -48,9 +50,9 @@ def _update_and_solve(ctrl: WboscKickController) -> None:
     if ctrl.cycle is not None:
         ctrl.cycle.replay()
     else:
-        q, v, contacts, tasks = ctrl.last_problem
+        q, v, contacts, tasks, contact_acceleration, cop_box = ctrl.last_problem
         ctrl.dyn.update(q, v)
-        wbosc.solve(ctrl.dyn, contacts, tasks)
+        wbosc.solve(ctrl.dyn, contacts, tasks, contact_acceleration, cop_box)
 
 
 def _last_state(ctrl: WboscKickController) -> tuple[np.ndarray, np.ndarray]:
@@ -58,9 +60,10 @@ def _last_state(ctrl: WboscKickController) -> tuple[np.ndarray, np.ndarray]:
     return ctrl.cycle.last_state if ctrl.cycle is not None else ctrl.last_problem[:2]
 
 
-def _measure(backend: str, episodes: int, balance: str, interface: str) -> dict:
+def _measure(backend: str, episodes: int, balance: str, interface: str, **config) -> dict:
     env = NaoKickEnv(noise="nominal", ball_obs="oracle", randomize=False, max_episode_s=3.0)
-    ctrl = WboscKickController(env.robot_spec, WboscConfig(balance=balance, interface=interface, backend=backend))
+    ctrl = WboscKickController(env.robot_spec, WboscConfig(balance=balance, interface=interface, backend=backend,
+                                                           **config))
     step_us, solve_us, floor_us = [], [], []
     warm_us: float | None = None  # None if an episode set has fewer single-support steps
     steps, loop_time = 0, 0.0

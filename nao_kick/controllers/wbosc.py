@@ -40,7 +40,7 @@ PINV_CUTOFF = 1e-9  # relative eigenvalue cut-off of the last task's pseudo-inve
 @dataclass
 class WboscSolution:
     torque: np.ndarray  # (25,) actuated torques [N·m], LoLA order
-    task_torques: list[np.ndarray]  # per task, in priority order
+    task_torques: list[np.ndarray]  # per task, in priority order (a bound CoP adds its Γ₀ to their sum)
     qdd: np.ndarray  # (nv,) constrained accelerations the torque produces
     P: np.ndarray  # q̈ = P Γ + qdd0
     qdd0: np.ndarray

@@ -40,7 +40,7 @@ from nao_kick.controllers.kick_search import (
 from nao_kick.controllers.planning import InlinePlanner, Planner, PlannerError
 from nao_kick.controllers.registry import register_controller
 from nao_kick.controllers.support_step import StepTiming, SupportStep
-from nao_kick.controllers.tasks import FrameTask, OrientationTask, PostureTask, Task
+from nao_kick.controllers.tasks import FrameTask, OrientationTask, PostureTask
 from nao_kick.controllers.wbosc import solve
 from nao_kick.robot import nao_v5 as nao
 from nao_kick.robot.action import HOME, LOWER, UPPER, targets_to_action
@@ -332,7 +332,8 @@ class WboscKickController:
         # the python backend's state (the compiled cycle keeps its own)
         self.last_qdd: np.ndarray | None = None  # the previous cycle's constrained accelerations
         # the last solve's (q, v, support frame ids, tasks in priority order), for inspection and benchmarks
-        self.last_problem: tuple[np.ndarray, np.ndarray, list[int], list[Task]] | None = None
+        self.last_problem: tuple | None = None  # (q, v, contacts, tasks, contact accelerations, CoP box) of the
+        # last Python solve (bench.wbosc replays it)
         self._failures = 0
 
     @property
@@ -548,10 +549,11 @@ class WboscKickController:
         tasks.append(self.posture)
         margin = self.config.support_cop_margin
         cop_box = sole_cop_box(side_sign(r.stance), margin) if r.single and margin is not None else None
-        self.last_problem = (q, v, contacts, tasks)
+        contact_acceleration = self._contact_accelerations(contacts, v)
+        self.last_problem = (q, v, contacts, tasks, contact_acceleration, cop_box)
         try:
             with np.errstate(over="ignore", invalid="ignore"):  # a diverged estimate: non-finite, caught below
-                sol = solve(dyn, contacts, tasks, self._contact_accelerations(contacts, v), cop_box)
+                sol = solve(dyn, contacts, tasks, contact_acceleration, cop_box)
         except np.linalg.LinAlgError:
             return None
         torque, qdd = sol.torque, sol.qdd
