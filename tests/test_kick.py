@@ -205,7 +205,8 @@ def test_the_kick_waits_for_the_balls_first_sight_and_then_plans_it_with_a_free_
     ("strike_speed", 0.0, "strike_speed"), ("support_com_x", 0.2, "support_com_x"), ("balance", "zmp", "balance"),
     ("support_steps", ((0.1, 0.0),), "support_steps"), ("support_steps", ((0.0, -0.02),), "support_steps"),
     ("torso_lean", 0.8, "torso_lean"), ("position_joints", ("LWrist",), "position_joints"),
-    ("prediction_horizon_s", -0.01, "prediction_horizon_s"), ("support_cop_margin", 0.06, "support_cop_margin"),
+    ("prediction_horizon_s", -0.01, "prediction_horizon_s"), ("support_cop_margin", 0.04, "support_cop_margin"),
+    ("support_cop_margin", -0.06, "support_cop_margin"),
     ("support_cop_margin", float("nan"), "support_cop_margin"),
 ])
 def test_bad_wbosc_configurations_name_the_field(field, value, match):

@@ -151,6 +151,17 @@ def test_the_support_cop_is_kept_in_its_box_and_the_dynamics_still_hold(dyn):
         residual = dyn.M @ sol.qdd + dyn.nle - dyn.U.T @ sol.torque - Js.T @ sol.contact_force
         assert np.linalg.norm(residual) <= 1e-7 * max(1.0, np.linalg.norm(dyn.nle))
         assert np.linalg.norm(Js @ sol.qdd + Js_drift) <= 1e-8 * max(1.0, np.linalg.norm(sol.qdd))
+        # the tasks are solved again under the bound: the top one (the CoM: the contact force, not its moment) is
+        # still met exactly, and a lower task's torque still never accelerates a higher one
+        top = tasks[0]
+        J = top.compute_jacobian(dyn)
+        np.testing.assert_allclose(J @ sol.qdd + top.compute_drift(dyn), top.desired_acceleration(dyn, J),
+                                   rtol=1e-5, atol=1e-6)
+        for hi in range(len(tasks)):
+            J = tasks[hi].compute_jacobian(dyn)
+            scale = max(np.linalg.norm(J @ sol.qdd), 1e-9)
+            for lo in range(hi + 1, len(tasks)):
+                assert np.linalg.norm(J @ sol.P @ sol.task_torques[lo]) <= 1e-8 * scale
     assert outside >= 6  # the box was a constraint, not a formality
 
 

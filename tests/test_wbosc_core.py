@@ -11,7 +11,7 @@ from conftest import required
 from nao_kick.controllers import compiled
 from nao_kick.controllers.tasks import ComTask, FrameTask, MomentumTask, OrientationTask, PostureTask, Task
 from nao_kick.controllers.wbosc import solve
-from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController, sole_cop_box
 from nao_kick.env.kick_env import NaoKickEnv
 from nao_kick.env.scenario import KickTask
 from nao_kick.robot import nao_v5 as nao
@@ -258,6 +258,10 @@ def test_compiled_cycle_rejects_bad_settings_and_needs_a_plan(dyn, core):
     with pytest.raises(ValueError, match="need 25 values"):
         compiled.make_kick_cycle(core, posture_target=np.zeros(3))
     home = np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS])
+    settings = dict(posture_target=home, K=np.ones(25), D=np.zeros(25), home=home, lower=home - 1, upper=home + 1)
+    for boxes in ([np.zeros(4)], [np.zeros(4), np.zeros(3)]):  # one per sole, four bounds each
+        with pytest.raises(ValueError, match="cop_boxes"):
+            compiled.make_kick_cycle(core, cop_boxes=boxes, **settings)
     cycle = compiled.make_kick_cycle(core, posture_target=home, K=np.ones(25), D=np.zeros(25), home=home,
                                      lower=home - 1, upper=home + 1)
     with pytest.raises(RuntimeError, match="no plan"):
@@ -278,8 +282,9 @@ def test_a_missing_core_is_reported_with_the_way_out(dyn, monkeypatch):
 
 @needs_core
 def test_compiled_cycle_replay_repeats_the_last_solve_at_its_state():
+    """(A CoP box 3 cm inside the sole's edges binds in that cycle: the replay must bound it too.)"""
     env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="nominal", max_episode_s=1.5)
-    ctrl = WboscKickController(env.robot_spec, WboscConfig(backend="compiled"))
+    ctrl = WboscKickController(env.robot_spec, WboscConfig(backend="compiled", support_cop_margin=0.03))
     obs, _info = env.reset(seed=2, options={"task": KickTask("right", np.array((0.27, -0.055)), 0.0, 1.5)})
     ctrl.reset(obs)
     for _ in range(round(1.0 / env.dt)):  # into single support
@@ -293,6 +298,16 @@ def test_compiled_cycle_replay_repeats_the_last_solve_at_its_state():
     assert len(ctrl.core.task_torques) == len(torques) == 4  # balance, torso, kick foot, posture
     for got, want in zip(ctrl.core.task_torques, torques, strict=True):
         np.testing.assert_array_equal(got, want)
+    stance = "left" if ctrl.plan.foot == "right" else "right"  # the replayed solve's CoP sits on its box's edge
+    support = ctrl.soles[stance]
+    rotation = ctrl.core.frame_pose(support).rotation
+    yaw = np.arctan2(rotation[1, 0], rotation[0, 0])
+    force = ctrl.core.contact_force
+    cop = np.array((np.sin(yaw) * force[3] - np.cos(yaw) * force[4], np.cos(yaw) * force[3] + np.sin(yaw) * force[4]))
+    lo, hi = sole_cop_box(1.0 if stance == "left" else -1.0, 0.03)
+    cop /= force[2]
+    assert np.all(cop >= lo - 1e-9) and np.all(cop <= hi + 1e-9)
+    assert np.isclose(np.minimum(np.abs(cop - lo), np.abs(cop - hi)), 0.0, atol=1e-9).any()
     env.close()
 
 

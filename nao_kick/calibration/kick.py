@@ -78,6 +78,8 @@ def calibrate_kick(speeds: tuple[float, ...] = DEFAULT_SPEEDS, offsets: tuple[fl
                    balance: str = "cmm", timing: str = "v5", repeats: int = 3, workers: int = 1,
                    progress: bool = True) -> KickCalibration:
     """Run the calibration procedure (module docstring) on the simulator."""
+    from nao_kick.controllers.wbosc_kick import WboscConfig
+
     if repeats < 1:
         raise ValueError(f"repeats must be ≥ 1, got {repeats}")
     speeds = tuple(sorted(float(s) for s in speeds))
@@ -109,7 +111,8 @@ def calibrate_kick(speeds: tuple[float, ...] = DEFAULT_SPEEDS, offsets: tuple[fl
         rest_distances=[[float(np.mean(distances[(o, s)])) for s in speeds] for o in offsets],
         direction_offsets_deg={foot: float(np.mean(a)) if a else 0.0 for foot, a in aims.items()},
         fall_rates=[[float(np.mean(falls[(o, s)])) for s in speeds] for o in offsets],
-        conditions={"controller": f"wbosc-{balance}", "timing": timing, **CONDITIONS, "repeats": repeats,
+        conditions={"controller": f"wbosc-{balance}", "timing": timing,
+                    "support_cop_margin": WboscConfig().support_cop_margin, **CONDITIONS, "repeats": repeats,
                     "seeds": [CALIBRATION_SEED, CALIBRATION_SEED + len(jobs) - 1],
                     "spots": "nominal + ball_offsets_x, straight ahead", "command_distance_m": CALIBRATION_DISTANCE},
     )

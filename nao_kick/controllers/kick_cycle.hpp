@@ -204,6 +204,8 @@ class KickCycle {
     const int n = static_cast<int>(core_.lola_v_indices().size());
     for (const VectorXd* v : {&c_.posture_target, &c_.K, &c_.D, &c_.home, &c_.lower, &c_.upper})
       if (v->size() != n) throw std::invalid_argument("KickCycle: posture target, gains and limits need 25 values");
+    if (!c_.cop_boxes.empty() && (c_.cop_boxes.size() != 2 || c_.cop_boxes[0].size() != 4 || c_.cop_boxes[1].size() != 4))
+      throw std::invalid_argument("KickCycle: cop_boxes is empty or one (lo_x, lo_y, hi_x, hi_y) per sole");
     posture_target_ = c_.posture_target;
   }
 

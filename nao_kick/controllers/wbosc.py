@@ -14,13 +14,15 @@ c_k = J_k q̈₀ + J̇_k v. Tasks are solved in priority order with the metric W
     N_k = N_{k−1} (I − W T̃_kᵀ (T̃_k W T̃_kᵀ)⁺ T̃_k)
 
 so T_j Γ_k = 0 for j < k (the projector acts on the left, whatever the inverse): a task's torque never
-accelerates a higher-priority task. Γ = Σ Γ_k.
+accelerates a higher-priority task. Γ = Σ Γ_k (+ Γ₀ under a CoP bound, below).
 
 The support constraint alone lets the ground pull and twist: on one foot the solution may ask the ground for a
 CoP far outside the sole (up to 0.5 m in the randomized robot's kicks), which the real foot answers by tipping
 onto an edge. With ``cop_box`` the single support sole's CoP p = (−m_y, m_x)/f_z (its contact wrench F_s = F₀ − G Γ,
 sole axes) is kept in the box: each violated bound becomes an equality a·F_s = 0 on Γ, C Γ = d, solved above every
-task (Γ₀ = W Cᵀ (C W Cᵀ)⁻¹ d, N₀ = I − W Cᵀ (C W Cᵀ)⁻¹ C), and the tasks are solved again under it.
+task (Γ₀ = W Cᵀ (C W Cᵀ)⁻¹ d, N₀ = I − W Cᵀ (C W Cᵀ)⁻¹ C), and the tasks are solved again under it; an axis the
+new solution leaves is bounded the same way (at most three passes of the task loop). A bound, once set, holds for
+the cycle (an equality, not an inequality).
 """
 
 from __future__ import annotations
@@ -61,8 +63,8 @@ def support_jacobian(dyn: NaoDynamics, contact_frames: list[int]) -> tuple[np.nd
     return np.vstack(rows), np.concatenate(drift)
 
 
-def _prioritize(tasks: list[Task], terms: list[tuple[np.ndarray, np.ndarray]], P: np.ndarray, W: np.ndarray,
-                torque: np.ndarray, projector: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+def _prioritize(tasks: list[Task], terms: list[tuple[np.ndarray, np.ndarray]], W: np.ndarray, torque: np.ndarray,
+                projector: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
     """The tasks' torques in priority order, from the torque and null-space projector of what is above them;
     ``terms``: each task's T = J P and the residual ẍ* − c at zero torque."""
     task_torques = []
@@ -139,7 +141,7 @@ def solve(dyn: NaoDynamics, contact_frames: list[int], tasks: list[Task],
     for task in tasks:
         J = task.compute_jacobian(dyn)
         terms.append((J @ P, task.desired_acceleration(dyn, J) - (J @ qdd0 + task.compute_drift(dyn))))
-    torque, task_torques = _prioritize(tasks, terms, P, W, np.zeros(n_act), np.eye(n_act))
+    torque, task_torques = _prioritize(tasks, terms, W, np.zeros(n_act), np.eye(n_act))
     G = lam_s @ AJt.T[:, act]  # F_s = F₀ − G Γ
     force0 = lam_s @ (AJt.T @ dyn.nle - Js_drift)
     if cop_box is not None and len(contact_frames) == 1:
@@ -152,6 +154,6 @@ def solve(dyn: NaoDynamics, contact_frames: list[int], tasks: list[Task],
             C, d = rows @ G, rows @ force0
             WCt = W @ C.T
             gain = WCt @ np.linalg.inv(C @ WCt)
-            torque, task_torques = _prioritize(tasks, terms, P, W, gain @ d, np.eye(n_act) - gain @ C)
+            torque, task_torques = _prioritize(tasks, terms, W, gain @ d, np.eye(n_act) - gain @ C)
     qdd = P @ torque + qdd0
     return WboscSolution(torque, task_torques, qdd, P, qdd0, force0 - G @ torque)

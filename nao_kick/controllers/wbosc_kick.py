@@ -57,7 +57,8 @@ PLAN_FEATURES = (*(f"phase_{p}" for p in KICK_PHASES), "stepping", "kick_foot", 
                  "kick_clock_s")
 SWING_PHASES = ("swing", "strike", "wrap")  # the kick leg swings (balance's swing_free_axes, torso_swing_gains)
 SUPPORT_MARGIN = 0.015  # [m] the desired CoP stays this far inside the sole
-MAX_COP_MARGIN = 0.05  # [m] WboscConfig.support_cop_margin's range, either side of the sole's edge
+COP_MARGIN_RANGE = (-0.05, 0.03)  # [m] WboscConfig.support_cop_margin's range: 5 cm outside the sole's edges to 3 cm
+# inside them (the sole is 8.8 cm wide: a box at least 2.8 cm wide)
 MAX_TORSO_LEAN = 0.5  # [rad] the most a config may ask the torso to lean before the strike
 MAX_TOUCHDOWN_WAIT = 0.5  # [s] the longest the plan waits for a late foot to touch down
 POSITION_JOINTS = ("LElbowYaw", "RElbowYaw", "LWristYaw", "RWristYaw", "LHand", "RHand")  # see WboscConfig
@@ -169,9 +170,10 @@ class WboscConfig:
             raise ValueError(f"prediction_horizon_s must be in [0, 0.1] s, got {self.prediction_horizon_s}")
         if self.strike_speed is not None and not self.strike_speed > 0:
             raise ValueError(f"strike_speed must be > 0 m/s, got {self.strike_speed}")
-        if self.support_cop_margin is not None and not abs(self.support_cop_margin) <= MAX_COP_MARGIN:
-            raise ValueError(f"support_cop_margin must be within ±{MAX_COP_MARGIN} m of the sole's edge, "
-                             f"got {self.support_cop_margin}")
+        if self.support_cop_margin is not None and not (
+                COP_MARGIN_RANGE[0] <= self.support_cop_margin <= COP_MARGIN_RANGE[1]):
+            raise ValueError(f"support_cop_margin must be in [{COP_MARGIN_RANGE[0]}, {COP_MARGIN_RANGE[1]}] m "
+                             f"(negative: outside the sole's edges), got {self.support_cop_margin}")
         for step in self.support_steps:
             if len(step) != 2 or not (abs(step[0]) <= MAX_SUPPORT_STEP and 0.0 <= step[1] <= MAX_SUPPORT_STEP):
                 raise ValueError(f"support_steps: each a (forward, outward ≥ 0) pair within {MAX_SUPPORT_STEP} m, "
