@@ -125,8 +125,8 @@ class WboscConfig:
     # inside its edges (negative: outside; wbosc.solve's cop_box); None: the CoP is free — in the randomized robot's
     # kicks the solve then asked for CoPs up to 0.5 m outside the sole, the foot tipped onto an edge, and every fall
     # of v1's default conditions on the tuning seeds 5000–5199 came after a support foot tipped > 30°. The model's
-    # CoP is not the body's: bounded at the edge (0) the kick fell in 13 % of those episodes, at −0.01 / −0.02 /
-    # −0.03 / −0.04 m in 1 / 0 / 0.5 / 1 % (5000–5399: free 3.25 %), success 44–50 % throughout (free 49 %)
+    # CoP is not the body's: bounded at the edge (0) the kick fell in 13 % of those episodes, at −0.01 m in 1 %, at
+    # −0.02 / −0.03 / −0.04 m in 0 / 0.25 / 1 % of 5000–5399 (free 3.25 %), success 44–50 % throughout (free 49 %)
     contact_gains: tuple[float, float] = (100.0, 20.0)  # [1/s², 1/s] the feet on the ground held to where they
     # stand (flat, where they touched down): the support constraint's stabilization (see _contact_accelerations)
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
@@ -196,8 +196,10 @@ def sole_cop_box(side: float, margin: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _sole_box(center: np.ndarray, side: float) -> tuple[np.ndarray, np.ndarray]:
-    middle = np.array((center[0] + nao.SOLE_CENTER_X, center[1] + side * nao.SOLE_CENTER_Y_OUTBOARD))
-    return middle - _SOLE_HALF, middle + _SOLE_HALF
+    """The balance law's support box (lo, hi) [m] of a flat sole whose frame stands at ``center`` (robot frame, its
+    yaw ignored), ``SUPPORT_MARGIN`` inside its edges."""
+    lo, hi = sole_cop_box(side, SUPPORT_MARGIN)
+    return center[:2] + lo, center[:2] + hi
 
 
 class WboscKickController:
