@@ -7,9 +7,10 @@ spots, moved forward/back by each ball offset of a grid (how far the ball lies d
 has), at each strike speed of a grid, on randomized robots with nominal noise (seeds no evaluation uses), and
 records the mean rest distance [m] and the signed direction offset [deg] (+ = left of the target).
 ``KickCalibration.strike_speed(d, dx)`` inverts the rising part of each offset's curve (past its peak a faster
-plan only makes the foot lag more), below the first strike speed at which more than ``MAX_FALL_RATE`` of the
-calibration kicks fell, and interpolates between offsets; distances beyond the strongest kick get its strike
-speed. ``aim_offset_deg(foot)`` is the mean direction offset of a foot: the planner aims that much the other way.
+plan only makes the foot lag more), below the first strike speed whose fall rate — estimated non-decreasing in the
+strike speed (``nondecreasing_fit``) — exceeds ``MAX_FALL_RATE``, and interpolates between offsets; distances
+beyond the strongest kick get its strike speed. ``aim_offset_deg(foot)`` is the mean direction offset of a foot: the
+planner aims that much the other way.
 
 Stored per balance controller and timing preset in ``nao_kick/models/wbosc/kick_calibration_<balance>[_<timing>].json``
 (a timing without its own file uses the 100 Hz v5 one); ``nao-kick calibrate-kick [--timing v6]`` regenerates
@@ -31,7 +32,12 @@ DEFAULT_SPEEDS = tuple(np.round(np.arange(0.4, 2.01, 0.1), 2))  # [m/s] strike s
 DEFAULT_BALL_OFFSETS = (-0.10, -0.05, 0.0, 0.04)  # [m] ball x offsets from the nominal spot (the scenario's range)
 CALIBRATION_DISTANCE = 2.0  # [m] the command given while calibrating (the strike speed overrides it)
 MIN_TRAVEL_FOR_AIM = 0.3  # [m] kicks shorter than this do not count towards the aim offset
-MAX_FALL_RATE = 0.3  # a strike speed at which more of the calibration kicks fell (2 of 6) is not planned, nor faster
+MAX_FALL_RATE = 0.3  # a strike speed whose estimated fall rate is higher is not planned, nor any faster one
+# (The rate is fitted non-decreasing in the speed over each offset's grid: the raw rate of one grid point is 6 kicks,
+# and cutting at the first point where 2 of them fell capped wbosc-cp and the v6 kicks, whose falls do not grow with
+# the speed, at 0.5–1.1 m/s — below 0.8 m of roll at most offsets. On v1's tuning seeds 5000–5399 with the
+# vision_model ball the fit raised wbosc-cp from 0.75 % to 47.5 % success (falls 12 → 12.75 %) and wbosc-cmm at v6
+# (5000–5199) from 14.5 % to 27.5 % (falls 10.5 → 10 %), 24 → 60 % at noise none; wbosc-cmm at v5 is unchanged.)
 
 
 @dataclass
@@ -53,11 +59,12 @@ class KickCalibration:
             raise ValueError("strike speeds and ball offsets must increase")
 
     def _usable(self, k: int) -> int:
-        """How many of the strike speeds (from the slowest) offset ``k`` may use: those below the first at which
-        more than ``MAX_FALL_RATE`` of the calibration kicks fell — the slowest always (a kick needs a speed)."""
+        """How many of the strike speeds (from the slowest) offset ``k`` may use: those below the first whose fall
+        rate, fitted non-decreasing in the speed, exceeds ``MAX_FALL_RATE`` — the slowest always (a kick needs a
+        speed)."""
         if self.fall_rates is None:
             return len(self.strike_speeds)
-        falls = np.flatnonzero(np.asarray(self.fall_rates[k]) > MAX_FALL_RATE)
+        falls = np.flatnonzero(nondecreasing_fit(self.fall_rates[k]) > MAX_FALL_RATE)
         return max(int(falls[0]) if falls.size else len(self.strike_speeds), 1)
 
     def _speed_for(self, k: int, distance: float) -> float:
@@ -93,6 +100,19 @@ class KickCalibration:
         if not path.exists():
             raise FileNotFoundError(f"no kick calibration at {path}; run `nao-kick calibrate-kick`")
         return cls(**json.loads(path.read_text()))
+
+
+def nondecreasing_fit(values: list[float] | np.ndarray) -> np.ndarray:
+    """The least-squares non-decreasing fit of equally weighted ``values`` (isotonic regression, by pooling adjacent
+    violators): each run of values that decreases is replaced by its mean."""
+    blocks: list[list[float]] = []  # [sum, count] of each pooled run
+    for value in np.asarray(values, dtype=float):
+        blocks.append([value, 1.0])
+        while len(blocks) > 1 and blocks[-2][0] / blocks[-2][1] >= blocks[-1][0] / blocks[-1][1]:
+            total, count = blocks.pop()
+            blocks[-1][0] += total
+            blocks[-1][1] += count
+    return np.concatenate([np.full(int(count), total / count) for total, count in blocks]) if blocks else np.empty(0)
 
 
 def default_calibration_path(balance: str, timing: str = "v5") -> Path:
