@@ -335,3 +335,26 @@ def test_a_kick_whose_foot_cannot_meet_the_ball_swings_gently():
     assert not far.meets_ball and far.foot_speed == pytest.approx(MISS_STRIKE_SPEED)
     assert near.meets_ball and near.foot_speed > MISS_STRIKE_SPEED + 0.2
     env.close()
+
+
+@pytest.mark.parametrize(("ball_xy", "limit_name"), [((0.27, -0.055), "MAX_INWARD_DEG"),  # at the right spot
+                                                     ((0.18, -0.055), "CRAMPED_TURN_DEG"),  # 9 cm nearer
+                                                     ((0.27, -0.085), "CRAMPED_TURN_DEG")])  # 3 cm wider
+def test_a_kick_sent_steeply_inwards_is_sent_as_far_inwards_as_the_limit(ball_xy, limit_name):
+    """A right-foot kick commanded 30° to the left (inwards: towards the support foot's side) is planned within a
+    search step (``DIRECTION_STEP_DEG``) of the inward limit and not past it — a lower limit for a ball nearer than the
+    spot or wider of it; the aim correction rides on top."""
+    from nao_kick.controllers import kick_search
+    from nao_kick.controllers.kick_search import PlanRequest
+    from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
+    controller = WboscKickController(env.robot_spec, WboscConfig())
+    obs, _ = env.reset(seed=0)
+    controller.reset(obs)
+    command = np.array((math.cos(math.radians(30.0)), math.sin(math.radians(30.0)), 2.0))
+    plan = controller.search.plan(PlanRequest(np.array(ball_xy), command, foot="right"), controller.pose)[1]
+    inward_deg = math.degrees(plan.direction) + controller.search.aim_deg("right")  # + = left: inwards for the right
+    limit = getattr(kick_search, limit_name)
+    assert limit - kick_search.DIRECTION_STEP_DEG < inward_deg <= limit + 1e-6 and limit < 30.0
+    env.close()

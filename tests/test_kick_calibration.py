@@ -99,7 +99,7 @@ def test_shipped_calibration_matches_the_simulator(balance, timing):
     assert measured == pytest.approx(cal.rest_distances[row][col], rel=1e-6)
 
 
-def test_speeds_that_fell_in_calibration_are_never_planned():
+def test_speeds_whose_fitted_fall_rate_is_too_high_are_never_planned():
     cal = replace(_calibration(), fall_rates=[[0.0, 0.2, 0.0, 0.5, 0.67], [0.0] * 5])  # 0.2: within MAX_FALL_RATE
     assert cal.max_distance(-0.1) == pytest.approx(2.0)  # 3.0 and 4.0 m came from 1.6 and 2.0 m/s: they fell
     assert cal.strike_speed(3.5, -0.1) == pytest.approx(1.2)
@@ -108,26 +108,27 @@ def test_speeds_that_fell_in_calibration_are_never_planned():
 
 def test_a_lone_fall_among_faster_kicks_that_stood_caps_nothing():
     """2 of 6 kicks falling at one slow speed and none at the faster ones is noise, not a speed that falls: the fall
-    rate is fitted non-decreasing in the speed (0.33 pooled with the zeros after it) before it is compared."""
+    rate is fitted non-decreasing in the speed (0.34 pooled with the zeros after it) before it is compared. So is a
+    lone 4 of 6 among points that stood (0.67 pooled with four zeros: 0.13) — the rule assumes falls grow with the
+    speed (the shipped wbosc-cp calibration has one such point, 0.8 m/s at the nominal spot)."""
     cal = replace(_calibration(), fall_rates=[[0.0, 0.34, 0.0, 0.0, 0.0], [0.0] * 5])
     assert cal.max_distance(-0.1) == pytest.approx(4.0) and cal.strike_speed(3.5, -0.1) == pytest.approx(1.8)
+    lone_many = replace(_calibration(), fall_rates=[[0.0, 0.67, 0.0, 0.0, 0.0], [0.0] * 5])
+    assert lone_many.max_distance(-0.1) == pytest.approx(4.0)
     rising = replace(_calibration(), fall_rates=[[0.0, 0.17, 0.34, 0.34, 0.5], [0.0] * 5])  # falls that stay: they cap
     assert rising.max_distance(-0.1) == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize("values", [[0.0, 0.2, 0.0, 0.5, 0.0], [0.5, 0.4, 0.3, 0.2], [0.1, 0.2, 0.3], [0.3],
-                                    [0.17, 0.0, 0.33, 0.33, 0.0, 0.67, 0.17]])
-def test_nondecreasing_fit_is_the_least_squares_monotone_fit(values):
-    fit = nondecreasing_fit(values)
-    assert np.all(np.diff(fit) >= -1e-12) and fit.sum() == pytest.approx(sum(values))
-    # no non-decreasing sequence is closer: compare with every monotone step of the fit towards the values' runs
-    rng = np.random.default_rng(0)
-    best = float(np.sum((fit - values) ** 2))
-    for _ in range(2000):
-        other = np.sort(fit + rng.normal(0.0, 0.05, fit.size))
-        assert np.sum((other - values) ** 2) >= best - 1e-12
-    if np.all(np.diff(values) >= 0):
-        assert fit == pytest.approx(values)
+                                    [0.3, 0.5, 0.0], [0.5, 0.0], [0.0, 0.5, 0.5, 0.1, 0.6, 0.0, 0.2],
+                                    [0.17, 0.0, 0.33, 0.33, 0.0, 0.67, 0.17], []])
+def test_nondecreasing_fit_is_the_isotonic_regression(values):
+    """Against the closed form of the least-squares non-decreasing fit: fit[i] = max over a ≤ i of min over b ≥ i of
+    mean(values[a..b]) (a run that decreases is pooled, and pools cascade: [0.3, 0.5, 0.0] is 0.267 throughout)."""
+    v = np.asarray(values, dtype=float)
+    expected = [max(min(v[a:b + 1].mean() for b in range(i, v.size)) for a in range(i + 1)) for i in range(v.size)]
+    np.testing.assert_allclose(nondecreasing_fit(values), expected, atol=1e-12)
+    assert nondecreasing_fit([0.3, 0.5, 0.0]) == pytest.approx([0.8 / 3] * 3)
 
 
 def test_calibrate_kick_cli_passes_the_grid_and_writes_the_file(tmp_path, monkeypatch, capsys):

@@ -33,11 +33,13 @@ DEFAULT_BALL_OFFSETS = (-0.10, -0.05, 0.0, 0.04)  # [m] ball x offsets from the 
 CALIBRATION_DISTANCE = 2.0  # [m] the command given while calibrating (the strike speed overrides it)
 MIN_TRAVEL_FOR_AIM = 0.3  # [m] kicks shorter than this do not count towards the aim offset
 MAX_FALL_RATE = 0.3  # a strike speed whose estimated fall rate is higher is not planned, nor any faster one
-# (The rate is fitted non-decreasing in the speed over each offset's grid: the raw rate of one grid point is 6 kicks,
-# and cutting at the first point where 2 of them fell capped wbosc-cp and the v6 kicks, whose falls do not grow with
-# the speed, at 0.5–1.1 m/s — below 0.8 m of roll at most offsets. On v1's tuning seeds 5000–5399 with the
-# vision_model ball the fit raised wbosc-cp from 0.75 % to 47.5 % success (falls 12 → 12.75 %) and wbosc-cmm at v6
-# (5000–5199) from 14.5 % to 27.5 % (falls 10.5 → 10 %), 24 → 60 % at noise none; wbosc-cmm at v5 is unchanged.)
+# (The rate is fitted non-decreasing in the speed over each offset's whole grid: the raw rate of one grid point is 6
+# kicks, and cutting at the first point where 2 of them fell capped wbosc-cp and the v6 kicks, whose falls do not grow
+# with the speed, at 0.4–1.1 m/s at 5 of the 8 offsets, under 0.8 m of roll at half of them. The fit assumes falls
+# grow with the speed: a lone point with 4 of 6 falls among points that stood is pooled with them (wbosc-cp's 0.8 m/s
+# at the nominal spot). On v1's tuning seeds 5000–5399 with the vision_model ball the fit raised wbosc-cp from 0.75 %
+# to 47.5 % success (falls 12 → 12.75 %) and wbosc-cmm at v6 (5000–5199) from 14.5 % to 27.5 % (falls 10.5 → 10 %),
+# 24 → 60 % at noise none; wbosc-cmm at v5 is unchanged: none of its speeds was capped.)
 
 
 @dataclass
@@ -68,7 +70,7 @@ class KickCalibration:
         return max(int(falls[0]) if falls.size else len(self.strike_speeds), 1)
 
     def _speed_for(self, k: int, distance: float) -> float:
-        """Invert offset ``k``'s curve on its rising part (and its speeds that never fell), made strictly
+        """Invert offset ``k``'s curve on its rising part (and its usable speeds, ``_usable``), made strictly
         increasing in distance."""
         speeds = np.asarray(self.strike_speeds)
         row = np.asarray(self.rest_distances[k])[:self._usable(k)]

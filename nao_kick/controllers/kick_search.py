@@ -35,13 +35,14 @@ STRENGTH_MARGIN = 1.1  # a kick is planned from where the calibration's stronges
 MISS_STRIKE_SPEED = 1.0
 # Kicks sent inwards (towards the support foot's side) by more than MAX_INWARD_DEG [deg], or by more than
 # CRAMPED_TURN_DEG for a ball nearer than CRAMPED_BALL_X [m] (x from the nominal spot, after any support step) or
-# wider than WIDE_BALL_Y [m] outboard of the kick foot's nominal spot, fold the swing leg onto its joint limits (hip
-# roll, knee, ankle roll): such a kick is cramped; a support step is sought (when configured), else it is sent that
-# far inwards, no farther (a command of 30° inwards then misses by 5°, 12° when close or wide). Set at 20° / 12°
-# before the support sole's CoP was bounded (a fifth of the cramped kicks fell then); with the bound, on v1's tuning
-# seeds 5000–5399 (400 episodes each, wbosc-cmm): 25° / 18° → success 71 % against 68 % at noise none (20 episodes
-# won, 8 lost; falls 0 both), 52.75 % against 50.25 % at v1's defaults with the vision_model ball (17 won, 7 lost;
-# falls 0.5 % against 0.25 %); 30° / 30° fell in 1.25 % of the latter
+# wider than WIDE_BALL_Y [m] outboard of the kick foot's nominal spot, are cramped: the swing folds the kick leg
+# towards its joint limits (hip roll, knee, ankle roll). A support step is sought (when configured), else the kick is
+# sent that far inwards, no farther (a command of 30° inwards then misses by about 5°, 12° when close or wide). The
+# limits were 20° / 12° before the support sole's CoP was bounded (a fifth of the cramped kicks fell then); with the
+# bound, on v1's tuning seeds 5000–5399 (400 episodes each, wbosc-cmm), 25° / 18° gave success 71 % against 68 % at
+# noise none (20 episodes won, 8 lost, exact McNemar p ≈ 0.04; falls 0 both) and 52.75 % against 50.25 % at v1's
+# defaults with the vision_model ball (17 won, 7 lost, p ≈ 0.06: not significant; falls 0.5 % against 0.25 %);
+# 30° / 30° fell in 1.25 % of the latter. Nothing else was measured at the new limits
 MAX_INWARD_DEG = 25.0
 CRAMPED_BALL_X = -0.07
 CRAMPED_TURN_DEG = 18.0
