@@ -46,7 +46,7 @@ figures: $(STAMP)
 	$(VENV)/bin/nao-kick report $(FIGURES)/[0-9]-*.json | tee $(FIGURES)/table.md
 	$(VENV)/bin/nao-kick bench env --json $(FIGURES)/bench_env.json
 
-# the README's leaderboard tables and plots (≈ 60 min on 2 cores): standard and spl-best-kick with every entry,
+# the README's leaderboard tables and plots (≈ 20 min on 2 cores): standard and spl-best-kick with every entry,
 # moving-ball and push with the kicks (stand never kicks, nor lifts a foot to be pushed); the runs resume if
 # interrupted; the plots the README shows are copied to docs/leaderboard/
 LEADERBOARD := out/leaderboard
