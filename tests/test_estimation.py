@@ -115,3 +115,35 @@ def test_an_early_touchdown_skips_to_the_settling():
     plan, delays, fell, _ = _kick_with_edited_fsrs(lambda plan: (plan.t_recovered + early, plan.t_landed), 1.0)
     assert not fell
     assert min(delays) == pytest.approx(-(plan.t_landed - plan.t_recovered - early), abs=0.02)  # jumped ahead
+
+
+@pytest.mark.parametrize("backend", ["python", "compiled"])
+def test_a_foot_felt_and_then_not_is_waited_for_once(backend):
+    """The plan waits at the end of single support for a late foot until the FSRs first feel it — once per
+    put-down: a foot that is felt and then not (it bounces, or carries too little weight to be felt) neither holds
+    the clock again nor turns it back. (Before, each flicker restarted the wait: at v6 with a cycle more latency the
+    clock stood at the start of the unshift for seconds and the robot fell, half shifted.)"""
+    from nao_kick.controllers import compiled
+    from nao_kick.controllers.wbosc_kick import MAX_TOUCHDOWN_WAIT, WboscConfig, WboscKickController
+
+    if backend == "compiled" and not compiled.available():
+        pytest.skip("the compiled core is not built")
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
+    ctrl = WboscKickController(env.robot_spec, WboscConfig(backend=backend))
+    obs, _ = env.reset(seed=0, options={"task": KickTask("right", np.array((0.27, -0.055)), 0.0, 1.5)})
+    ctrl.reset(obs)
+    plan = ctrl.plan
+    plan_time = ctrl.cycle.plan_time if backend == "compiled" else ctrl._plan_time
+    dt = env.dt
+    times = np.arange(round(plan.t_recovered / dt) + 1, round((plan.t_placed + 1.5) / dt)) * dt
+    late = plan.t_placed + 0.2  # the foot is first felt 0.2 s late, then flickers: felt every third cycle
+    first = int(np.argmax(times >= late))
+    taus = [plan_time(float(t), [True, k >= first and (k - first) % 3 == 0]) for k, t in enumerate(times)]
+    taus = np.array(taus)
+    assert np.all(np.diff(taus) >= -1e-12)  # the clock never runs back
+    held = taus < plan.t_placed
+    assert held.any() and times[held].max() == pytest.approx(times[first - 1])  # held until first felt, not after
+    after = times >= times[first]
+    np.testing.assert_allclose(np.diff(taus[after]), dt, atol=1e-9)  # then it runs with the episode's clock
+    assert times[held].max() - plan.t_placed <= MAX_TOUCHDOWN_WAIT + dt
+    env.close()

@@ -219,6 +219,7 @@ class KickCycle {
     failures_ = 0;
     delay_ = 0.0;
     waiting_since_.reset();
+    waited_ = {false, false};
   }
 
   void set_plan(const KickSpec& kick, const std::optional<StepSpec>& step) {
@@ -296,7 +297,7 @@ class KickCycle {
 
   // WboscKickController._plan_time: the plan's time at episode time t [s] given which feet are down — a foot
   // that touches down early in its put-down skips to its settling, the plan waits at the end of single support
-  // (up to max_touchdown_wait) for a foot that has not touched down
+  // for a foot that has not touched down (until it is first felt, max_touchdown_wait at most; once per put-down)
   double plan_time(double t, const std::array<bool, 2>& down) {
     if (!planned_) throw std::runtime_error("KickCycle: no plan (set_plan first)");
     double tau = t - delay_;
@@ -306,12 +307,17 @@ class KickCycle {
     const double t_landed = stepping ? step_->t_landed : kick_.t_landed;
     const double t_end = motion.t_end;
     const bool foot_down = down[motion.foot];
-    if (foot_down) waiting_since_.reset();
     if (t_place <= tau && tau < t_landed && foot_down) {
       tau = t_landed;
-    } else if (t_end <= tau && tau < t_end + c_.max_touchdown_wait && !foot_down) {
+    } else if (t_end <= tau && tau < t_end + c_.max_touchdown_wait && !waited_[stepping]) {
+      // one wait per put-down: until the foot is first felt, max_touchdown_wait at most
       if (!waiting_since_) waiting_since_ = t;
-      if (t - *waiting_since_ < c_.max_touchdown_wait) tau = t_end - 1e-9;
+      if (!foot_down && t - *waiting_since_ < c_.max_touchdown_wait) {
+        tau = t_end - 1e-9;
+      } else {
+        waited_[stepping] = true;
+        waiting_since_.reset();
+      }
     }
     delay_ = t - tau;
     return tau;
@@ -525,6 +531,7 @@ class KickCycle {
   int failures_ = 0;
   double delay_ = 0.0;  // [s] the plan's clock behind the episode's (plan_time)
   std::optional<double> waiting_since_;
+  std::array<bool, 2> waited_{false, false};  // the kick's put-down, the support step's: its wait is over
 };
 
 }  // namespace nao_kick

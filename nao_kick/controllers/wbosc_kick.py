@@ -322,6 +322,7 @@ class WboscKickController:
         # after an early touchdown); a kick starts at the ball's first sight
         self._delay = 0.0
         self._waiting_since: float | None = None  # [s] since when a late foot is awaited
+        self._waited = [False, False]  # the kick's put-down, the support step's: its wait is over
         self._ball_seen = bool(o["ball_visible"][0] > 0)
         self._cycle = 0  # control cycles since the reset (the planner's clock)
         self._planner_errors = 0
@@ -459,22 +460,26 @@ class WboscKickController:
 
     def _plan_time(self, t: float, down: list[bool]) -> float:
         """The plan's time at episode time t [s], given which feet are down (``down``: left, right): a foot that
-        touches down early in its put-down skips to its settling, and the plan waits (up to
-        ``MAX_TOUCHDOWN_WAIT``) at the end of single support for a foot that has not touched down."""
+        touches down early in its put-down skips to its settling, and the plan waits at the end of single support
+        for a foot that has not touched down — until the FSRs first feel it, ``MAX_TOUCHDOWN_WAIT`` at most. One
+        wait per put-down (the support step's, the kick's): a foot that is felt and then not (it bounces, or
+        carries too little weight to be felt) does not stop the clock again, nor turn it back."""
         tau = t - self._delay
         step = self.step
         motion = step if step is not None and tau < step.t_done else self.plan
-        t_place, t_end = (step.t_apex, step.t_done) if motion is step else (self.plan.t_recovered, self.plan.t_placed)
+        stepping = motion is step
+        t_place, t_end = (step.t_apex, step.t_done) if stepping else (self.plan.t_recovered, self.plan.t_placed)
         foot_down = down[0 if motion.foot == "left" else 1]
-        if foot_down:
-            self._waiting_since = None
         if t_place <= tau < motion.t_landed and foot_down:  # early: it settles from now
             tau = motion.t_landed
-        elif t_end <= tau < t_end + MAX_TOUCHDOWN_WAIT and not foot_down:  # late: keep pressing it down
+        elif t_end <= tau < t_end + MAX_TOUCHDOWN_WAIT and not self._waited[stepping]:  # late: keep pressing it down
             if self._waiting_since is None:
                 self._waiting_since = t
-            if t - self._waiting_since < MAX_TOUCHDOWN_WAIT:
+            if not foot_down and t - self._waiting_since < MAX_TOUCHDOWN_WAIT:
                 tau = t_end - 1e-9
+            else:  # felt, or waited long enough: the plan goes on, and this put-down is not waited for again
+                self._waited[stepping] = True
+                self._waiting_since = None
         self._delay = t - tau
         return tau
 
