@@ -117,33 +117,62 @@ def test_an_early_touchdown_skips_to_the_settling():
     assert min(delays) == pytest.approx(-(plan.t_landed - plan.t_recovered - early), abs=0.02)  # jumped ahead
 
 
-@pytest.mark.parametrize("backend", ["python", "compiled"])
-def test_a_foot_felt_and_then_not_is_waited_for_once(backend):
-    """The plan waits at the end of single support for a late foot until the FSRs first feel it — once per
-    put-down: a foot that is felt and then not (it bounces, or carries too little weight to be felt) neither holds
-    the clock again nor turns it back. (Before, each flicker restarted the wait: at v6 with a cycle more latency the
-    clock stood at the start of the unshift for seconds and the robot fell, half shifted.)"""
+def _clock_over_a_put_down(backend: str, step: bool, first_felt_after_s: float | None):
+    """Plan times over one put-down fed to the plan clock with synthetic FSR contacts: the moving foot (the kick
+    foot, or with ``step`` the support foot stepping before the kick) is not felt until ``first_felt_after_s`` after
+    the put-down's planned end, then felt every third cycle (None: never). Returns (times, taus, end, first)."""
     from nao_kick.controllers import compiled
-    from nao_kick.controllers.wbosc_kick import MAX_TOUCHDOWN_WAIT, WboscConfig, WboscKickController
+    from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
 
     if backend == "compiled" and not compiled.available():
         pytest.skip("the compiled core is not built")
     env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
-    ctrl = WboscKickController(env.robot_spec, WboscConfig(backend=backend))
-    obs, _ = env.reset(seed=0, options={"task": KickTask("right", np.array((0.27, -0.055)), 0.0, 1.5)})
+    steps = ((0.02, 0.0), (-0.03, 0.0)) if step else ()
+    ctrl = WboscKickController(env.robot_spec, WboscConfig(backend=backend, support_steps=steps))
+    task = (KickTask("right", np.array((0.2441, -0.0502)), math.radians(-17.4), 1.88) if step  # it steps first
+            else KickTask("right", np.array((0.27, -0.055)), 0.0, 1.5))
+    obs, _ = env.reset(seed=0, options={"task": task})
     ctrl.reset(obs)
-    plan = ctrl.plan
+    motion = ctrl.step if step else ctrl.plan
+    assert motion is not None, "the task no longer makes the planner step"
+    begin, end = (motion.t_apex, motion.t_done) if step else (motion.t_recovered, motion.t_placed)
+    moving = 0 if motion.foot == "left" else 1
     plan_time = ctrl.cycle.plan_time if backend == "compiled" else ctrl._plan_time
     dt = env.dt
-    times = np.arange(round(plan.t_recovered / dt) + 1, round((plan.t_placed + 1.5) / dt)) * dt
-    late = plan.t_placed + 0.2  # the foot is first felt 0.2 s late, then flickers: felt every third cycle
-    first = int(np.argmax(times >= late))
-    taus = [plan_time(float(t), [True, k >= first and (k - first) % 3 == 0]) for k, t in enumerate(times)]
-    taus = np.array(taus)
-    assert np.all(np.diff(taus) >= -1e-12)  # the clock never runs back
-    held = taus < plan.t_placed
-    assert held.any() and times[held].max() == pytest.approx(times[first - 1])  # held until first felt, not after
-    after = times >= times[first]
-    np.testing.assert_allclose(np.diff(taus[after]), dt, atol=1e-9)  # then it runs with the episode's clock
-    assert times[held].max() - plan.t_placed <= MAX_TOUCHDOWN_WAIT + dt
+    times = np.arange(round(begin / dt) + 1, round((end + 1.5) / dt)) * dt
+    first = len(times) if first_felt_after_s is None else int(np.argmax(times >= end + first_felt_after_s))
+    taus = []
+    for k, t in enumerate(times):
+        down = [True, True]
+        down[moving] = k >= first and (k - first) % 3 == 0
+        taus.append(plan_time(float(t), down))
     env.close()
+    return times, np.array(taus), end, first
+
+
+@pytest.mark.parametrize("step", [False, True], ids=["kick", "support-step"])
+@pytest.mark.parametrize("backend", ["python", "compiled"])
+def test_a_foot_felt_and_then_not_is_waited_for_once(backend, step):
+    """The plan waits at the end of single support for a late foot until the FSRs first feel it — once per
+    put-down, the support step's as the kick's: a foot that is felt and then not (it bounces, or carries too
+    little weight to be felt) neither holds the clock again nor turns it back. (Before, each flicker restarted the
+    wait: at v6 with a cycle more latency the clock stood at the start of the unshift for seconds and the robot
+    fell, half shifted; and the support step's foot was never waited for.)"""
+    times, taus, end, first = _clock_over_a_put_down(backend, step, 0.2)
+    dt = times[1] - times[0]
+    assert np.all(np.diff(taus) >= -1e-12)  # the clock never runs back
+    held = taus < end
+    assert held.any() and times[held].max() == pytest.approx(times[first - 1])  # held until first felt, not after
+    np.testing.assert_allclose(np.diff(taus[first:]), dt, atol=1e-9)  # then it runs with the episode's clock
+
+
+@pytest.mark.parametrize("backend", ["python", "compiled"])
+def test_a_foot_never_felt_is_waited_for_max_touchdown_wait_then_the_plan_goes_on(backend):
+    from nao_kick.controllers.wbosc_kick import MAX_TOUCHDOWN_WAIT
+
+    times, taus, end, _ = _clock_over_a_put_down(backend, False, None)
+    dt = times[1] - times[0]
+    held = times[taus < end]
+    assert held.max() - end == pytest.approx(MAX_TOUCHDOWN_WAIT, abs=1.5 * dt)
+    after = times > held.max()
+    np.testing.assert_allclose(np.diff(taus[after]), dt, atol=1e-9)  # never held again

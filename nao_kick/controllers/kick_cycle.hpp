@@ -297,11 +297,14 @@ class KickCycle {
 
   // WboscKickController._plan_time: the plan's time at episode time t [s] given which feet are down — a foot
   // that touches down early in its put-down skips to its settling, the plan waits at the end of single support
-  // for a foot that has not touched down (until it is first felt, max_touchdown_wait at most; once per put-down)
+  // for a foot that has not touched down (until it is first felt there, max_touchdown_wait at most; once per
+  // put-down)
   double plan_time(double t, const std::array<bool, 2>& down) {
     if (!planned_) throw std::runtime_error("KickCycle: no plan (set_plan first)");
     double tau = t - delay_;
-    const bool stepping = step_ && tau < step_->motion.t_end;
+    // the step's foot is the one in question until the step ends, and while its touchdown is awaited after that
+    const bool stepping = step_ && (tau < step_->motion.t_end ||
+                                    (tau < step_->motion.t_end + c_.max_touchdown_wait && !waited_[1]));
     const FootMotion& motion = stepping ? step_->motion : kick_.motion;
     const double t_place = stepping ? step_->t_apex : kick_.t_recovered;
     const double t_landed = stepping ? step_->t_landed : kick_.t_landed;

@@ -461,13 +461,15 @@ class WboscKickController:
     def _plan_time(self, t: float, down: list[bool]) -> float:
         """The plan's time at episode time t [s], given which feet are down (``down``: left, right): a foot that
         touches down early in its put-down skips to its settling, and the plan waits at the end of single support
-        for a foot that has not touched down — until the FSRs first feel it, ``MAX_TOUCHDOWN_WAIT`` at most. One
-        wait per put-down (the support step's, the kick's): a foot that is felt and then not (it bounces, or
-        carries too little weight to be felt) does not stop the clock again, nor turn it back."""
+        for a foot that has not touched down — until the FSRs first feel it there, ``MAX_TOUCHDOWN_WAIT`` at most.
+        One wait per put-down (the support step's, the kick's): a foot felt after the put-down's end and then not
+        (it bounces, or carries too little weight to be felt) does not stop the clock again, nor turn it back."""
         tau = t - self._delay
         step = self.step
-        motion = step if step is not None and tau < step.t_done else self.plan
-        stepping = motion is step
+        # the step's foot is the one in question until the step ends, and while its touchdown is awaited after that
+        stepping = step is not None and (tau < step.t_done or (tau < step.t_done + MAX_TOUCHDOWN_WAIT
+                                                                and not self._waited[True]))
+        motion = step if stepping else self.plan
         t_place, t_end = (step.t_apex, step.t_done) if stepping else (self.plan.t_recovered, self.plan.t_placed)
         foot_down = down[0 if motion.foot == "left" else 1]
         if t_place <= tau < motion.t_landed and foot_down:  # early: it settles from now
