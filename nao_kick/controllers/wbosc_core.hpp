@@ -13,11 +13,12 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include <Eigen/QR>
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 
 #include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -65,21 +66,96 @@ MatrixXd spd_inverse(const MatrixXd& m) {
   return m.partialPivLu().inverse();
 }
 
-bool invertible(const MatrixXd& m) {
-  Eigen::PartialPivLU<MatrixXd> lu(m);
-  return (lu.matrixLU().diagonal().array() != 0.0).all();
+// The inverse of a square matrix by LU (numpy.linalg.inv's algorithm), or false where a pivot is exactly zero
+// (where numpy raises LinAlgError).
+bool lu_inverse(const MatrixXd& m, MatrixXd& inverse) {
+  const Eigen::PartialPivLU<MatrixXd> lu(m);
+  if (!(lu.matrixLU().diagonal().array() != 0.0).all()) return false;
+  inverse = lu.inverse();
+  return true;
 }
 
-// The minimum-norm least-squares solution of m·x = b for a symmetric positive semi-definite m, the ranks
-// cut at kPinvCutoff relative to the largest pivot: wbosc._psd_pinv(m) @ b without an eigen-decomposition
-// (the WBOSC's spectra have a gap of eight orders of magnitude around the cut-off, so both ranks agree). Not the
-// basic solution of a pivoted QR: the directions cut off are small, not null, and it can put large components
-// there (a test's torques differed by 90 N·m).
+// The WBOSC's metric W = (Φ* + εI)⁻¹ (wbosc.solve), applied through a Cholesky factorization with diagonal
+// pivoting, P (Φ* + εI) Pᵀ = L D Lᵀ, never formed: W = Hᵀ S H with H = |D|^(-1/2) L⁻¹ P and S = sign D (the identity
+// but where rounding makes Φ* + εI indefinite). For a task's d × n x: B = H xᵀ (one triangular solve with d
+// right-hand sides, where forming W takes n), x W xᵀ = Bᵀ S B (half a product where S = I) and W xᵀ u = Hᵀ S (B u).
+class Metric {
+ public:
+  explicit Metric(const MatrixXd& m) : ldlt_(m) {
+    const VectorXd& d = ldlt_.vectorD();
+    scale_ = d.cwiseAbs().cwiseSqrt().cwiseInverse();  // an exactly singular m: infinite, a breakdown downstream
+    signed_scale_ = (d.array() < 0.0).select(-scale_, scale_);
+    definite_ = (d.array() > 0.0).all();
+  }
+
+  MatrixXd half(const MatrixXd& x) const {  // B = H xᵀ
+    MatrixXd b = ldlt_.transpositionsP() * x.transpose();
+    ldlt_.matrixL().solveInPlace(b);
+    return scale_.asDiagonal() * b;
+  }
+
+  MatrixXd inner(const MatrixXd& b) const {  // x W xᵀ = Bᵀ S B
+    if (!definite_) return b.transpose() * (signed_scale_.cwiseQuotient(scale_)).asDiagonal() * b;
+    MatrixXd lower = MatrixXd::Zero(b.cols(), b.cols());
+    lower.selfadjointView<Eigen::Lower>().rankUpdate(b.transpose());
+    return lower.selfadjointView<Eigen::Lower>();
+  }
+
+  MatrixXd lift(const MatrixXd& bu) const {  // W xᵀ u = Hᵀ S (B u), from B u
+    MatrixXd y = signed_scale_.asDiagonal() * bu;
+    ldlt_.matrixU().solveInPlace(y);
+    return ldlt_.transpositionsP().transpose() * y;
+  }
+
+ private:
+  Eigen::LDLT<MatrixXd> ldlt_;
+  VectorXd scale_, signed_scale_;
+  bool definite_ = true;
+};
+
+// The minimum-norm least-squares solution of m·x = b for a symmetric positive semi-definite m, the rank cut at
+// kPinvCutoff relative to the largest pivot: wbosc._psd_pinv(m) @ b without an eigen-decomposition (the WBOSC's
+// spectra have a gap of eight orders of magnitude around the cut-off, so both ranks agree). A Cholesky with
+// complete diagonal pivoting (each step pivots on the largest diagonal entry of the Schur complement left, so
+// the pivots come out non-increasing; Eigen's LDLT pivots on the original diagonal and does not reveal the
+// rank) stops at rank r: P m Pᵀ ≈ L D Lᵀ with L (n × r) unit lower trapezoidal, so
+// m⁺ = Pᵀ L C⁻¹ D⁻¹ C⁻¹ Lᵀ P with C = Lᵀ L (r × r, well conditioned: |L| ≤ 1). Not the basic solution of a
+// truncated factorization: the directions cut off are small, not null, and it can put large components there
+// (a test's torques differed by 90 N·m).
 VectorXd psd_lstsq(const MatrixXd& m, const VectorXd& b) {
-  Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod;
-  cod.setThreshold(kPinvCutoff);
-  cod.compute(0.5 * (m + m.transpose()));
-  return cod.solve(b);
+  const Eigen::Index n = m.rows();
+  MatrixXd a = 0.5 * (m + m.transpose());  // columns < r: L below the diagonal; the rest: the Schur complement
+  Eigen::VectorXi perm = Eigen::VectorXi::LinSpaced(n, 0, static_cast<int>(n) - 1);
+  VectorXd d(n);
+  double cut = 0.0;
+  Eigen::Index r = 0;
+  for (; r < n; ++r) {
+    Eigen::Index j;
+    const double pivot = a.diagonal().tail(n - r).maxCoeff(&j);
+    if (r == 0) cut = kPinvCutoff * std::max(pivot, 1e-300);
+    if (!(pivot > cut)) break;
+    j += r;
+    a.row(r).swap(a.row(j));
+    a.col(r).swap(a.col(j));
+    std::swap(perm(r), perm(j));
+    d(r) = pivot;
+    const Eigen::Index rest = n - r - 1;
+    a.col(r).tail(rest) /= pivot;
+    a.bottomRightCorner(rest, rest).noalias() -= (pivot * a.col(r).tail(rest)) * a.col(r).tail(rest).transpose();
+  }
+  MatrixXd l = MatrixXd::Identity(n, r);
+  l.triangularView<Eigen::StrictlyLower>() = a.leftCols(r);
+  VectorXd pb(n);
+  for (Eigen::Index i = 0; i < n; ++i) pb(i) = b(perm(i));
+  MatrixXd lower = MatrixXd::Zero(r, r);  // C's lower triangle, all LLT reads
+  lower.selfadjointView<Eigen::Lower>().rankUpdate(l.transpose());
+  const Eigen::LLT<MatrixXd> c(lower);
+  VectorXd y = c.solve(l.transpose() * pb);
+  y.array() /= d.head(r).array();
+  const VectorXd z = l * c.solve(y);
+  VectorXd x(n);
+  for (Eigen::Index i = 0; i < n; ++i) x(perm(i)) = z(i);
+  return x;
 }
 
 struct Pose {
@@ -262,19 +338,24 @@ class NaoCore {
     }
     const MatrixXd ajt = minv_ * js.transpose();
     MatrixXd support_inertia = js * ajt;
-    if (!invertible(support_inertia))  // a singular support: damped, approximately consistent
-      support_inertia += (1e-9 * support_inertia.trace()) * MatrixXd::Identity(n_rows, n_rows);
-    lam_s_ = spd_inverse(support_inertia);
+    if (!lu_inverse(support_inertia, lam_s_) &&  // a singular support: damped, approximately consistent
+        !lu_inverse(support_inertia + (1e-9 * support_inertia.trace()) * MatrixXd::Identity(n_rows, n_rows), lam_s_))
+      lam_s_ = MatrixXd::Constant(n_rows, n_rows, std::numeric_limits<double>::quiet_NaN());  // a breakdown
     const MatrixXd abar = ajt * lam_s_;
-    MatrixXd ainv_nst = minv_;
-    ainv_nst.noalias() -= abar * ajt.transpose();
+    // P = A⁻¹ N_sᵀ Uᵀ = A⁻¹ Uᵀ − Ā (U A⁻¹ J_sᵀ)ᵀ; q̈₀ = −A⁻¹ N_sᵀ h − Ā J̇_s v = −A⁻¹ h + Ā bias
+    MatrixXd ajt_act(n_act_, n_rows);
     p_.resize(nv_, n_act_);
-    for (int i = 0; i < n_act_; ++i) p_.col(i) = ainv_nst.col(lola_v_[i]);
-    qdd0_.noalias() = -(ainv_nst * nle_);
-    qdd0_.noalias() -= abar * js_drift;
+    for (int i = 0; i < n_act_; ++i) {
+      p_.col(i) = minv_.col(lola_v_[i]);
+      ajt_act.row(i) = ajt.row(lola_v_[i]);
+    }
+    p_.noalias() -= abar * ajt_act.transpose();
+    const VectorXd bias = ajt.transpose() * nle_ - js_drift;  // F₀ = Λ_s bias
+    qdd0_.noalias() = -(minv_ * nle_);
+    qdd0_.noalias() += abar * bias;
     MatrixXd phi(n_act_, n_act_);
     for (int i = 0; i < n_act_; ++i) phi.row(i) = p_.row(lola_v_[i]);
-    const MatrixXd w = spd_inverse(phi + (kRegularization * phi.trace() / n_act_) * MatrixXd::Identity(n_act_, n_act_));
+    const Metric w(phi + (kRegularization * phi.trace() / n_act_) * MatrixXd::Identity(n_act_, n_act_));
 
     // each task's T = J P and its residual ẍ* − c at zero torque
     std::vector<MatrixXd> ts(tasks.size());
@@ -309,9 +390,8 @@ class NaoCore {
     VectorXd torque = prioritize(ts, residuals, w, VectorXd::Zero(n_act_), nullptr);
 
     // F_s = F₀ − G Γ; the single support sole's CoP kept in cop_box (wbosc._cop_rows)
-    MatrixXd g(n_rows, n_act_);
-    for (int i = 0; i < n_act_; ++i) g.col(i) = lam_s_ * ajt.transpose().col(lola_v_[i]);
-    const VectorXd force0 = lam_s_ * (ajt.transpose() * nle_ - js_drift);
+    const MatrixXd g = lam_s_ * ajt_act.transpose();
+    const VectorXd force0 = lam_s_ * bias;
     if (cop_box.size() == 4 && contacts.size() == 1) {
       const double yaw = yaw_of(data_.oMf[contacts[0]].rotation());
       const Vec3 ex(std::cos(yaw), std::sin(yaw), 0.0), ey(-std::sin(yaw), std::cos(yaw), 0.0), ez(0.0, 0.0, 1.0);
@@ -339,8 +419,8 @@ class NaoCore {
         for (size_t i = 0; i < bound_rows.size(); ++i) rows.row(i).head<6>() = bound_rows[i].transpose();
         const MatrixXd c = rows * g;
         const VectorXd d = rows * force0;
-        const MatrixXd wct = w * c.transpose();
-        const MatrixXd gain = wct * spd_inverse(c * wct);
+        const MatrixXd b = w.half(c);
+        const MatrixXd gain = w.lift(b * spd_inverse(w.inner(b)));
         MatrixXd projector = MatrixXd::Identity(n_act_, n_act_);
         projector.noalias() -= gain * c;
         torque = prioritize(ts, residuals, w, gain * d, &projector);
@@ -378,12 +458,12 @@ class NaoCore {
  private:
   // the tasks' torques in priority order (wbosc._prioritize) from a torque and null-space projector of what is above
   // them (nullptr: I, its products skipped, they are exact copies); the sum, task_torques_ each task's
-  VectorXd prioritize(const std::vector<MatrixXd>& ts, const std::vector<VectorXd>& residuals, const MatrixXd& w,
+  VectorXd prioritize(const std::vector<MatrixXd>& ts, const std::vector<VectorXd>& residuals, const Metric& w,
                       VectorXd torque, const MatrixXd* start) {
     MatrixXd projector = start ? *start : MatrixXd::Identity(n_act_, n_act_);
     bool projected = start != nullptr;
     task_torques_.clear();
-    MatrixXd t_tilde, wtt, inertia;
+    MatrixXd t_tilde, b, inertia;
     VectorXd residual, gamma;
     for (size_t k = 0; k < ts.size(); ++k) {
       const MatrixXd& t = ts[k];
@@ -392,15 +472,15 @@ class NaoCore {
       residual.noalias() -= t * torque;
       if (projected) t_tilde.noalias() = t * projector;
       else t_tilde = t;
-      wtt.noalias() = w * t_tilde.transpose();
-      inertia.noalias() = t_tilde * wtt;
+      b = w.half(t_tilde);
+      inertia = w.inner(b);
       if (k + 1 == ts.size()) {  // typically the posture: rank-deficient once projected
-        gamma.noalias() = wtt * psd_lstsq(inertia, residual);
+        gamma = w.lift(b * psd_lstsq(inertia, residual));
         if (projected) gamma = projector * gamma;
       } else {
         const MatrixXd lam =
             spd_inverse(inertia + (kRegularization * inertia.trace() / dim + 1e-14) * MatrixXd::Identity(dim, dim));
-        const MatrixXd gain = wtt * lam;
+        const MatrixXd gain = w.lift(b * lam);
         gamma.noalias() = gain * residual;
         if (projected) {
           gamma = projector * gamma;
