@@ -75,41 +75,41 @@ bool lu_inverse(const MatrixXd& m, MatrixXd& inverse) {
   return true;
 }
 
-// The WBOSC's metric W = (Φ* + εI)⁻¹ (wbosc.solve), applied through a Cholesky factorization with diagonal
-// pivoting, P (Φ* + εI) Pᵀ = L D Lᵀ, never formed: W = Hᵀ S H with H = |D|^(-1/2) L⁻¹ P and S = sign D (the identity
-// but where rounding makes Φ* + εI indefinite). For a task's d × n x: B = H xᵀ (one triangular solve with d
-// right-hand sides, where forming W takes n), x W xᵀ = Bᵀ S B (half a product where S = I) and W xᵀ u = Hᵀ S (B u).
+// The WBOSC's metric W = (Φ* + εI)⁻¹ (wbosc.solve), never formed: from a Cholesky factorization with diagonal
+// pivoting, P (Φ* + εI) Pᵀ = L D Lᵀ, W = Hᵀ S H with H = |D|^(-1/2) L⁻¹ P and S = sign D (the identity but where
+// rounding makes Φ* + εI indefinite). For a task's d × n x: B = H xᵀ, x W xᵀ = Bᵀ S B (half a product where S = I)
+// and W xᵀ u = Hᵀ S (B u) — products with H (one triangular inverse per cycle) in place of the triangular solves
+// with each task's right-hand sides.
 class Metric {
  public:
-  explicit Metric(const MatrixXd& m) : ldlt_(m) {
-    const VectorXd& d = ldlt_.vectorD();
-    scale_ = d.cwiseAbs().cwiseSqrt().cwiseInverse();  // an exactly singular m: infinite, a breakdown downstream
-    signed_scale_ = (d.array() < 0.0).select(-scale_, scale_);
+  explicit Metric(const MatrixXd& m) {
+    const Eigen::LDLT<MatrixXd> ldlt(m);
+    const VectorXd& d = ldlt.vectorD();
+    MatrixXd l_inv_p = ldlt.transpositionsP() * MatrixXd::Identity(m.rows(), m.cols());
+    ldlt.matrixL().solveInPlace(l_inv_p);
+    // an exactly singular m: an infinite scale, a breakdown downstream
+    h_ = d.cwiseAbs().cwiseSqrt().cwiseInverse().asDiagonal() * l_inv_p;
+    sign_ = (d.array() < 0.0).select(VectorXd::Constant(d.size(), -1.0), VectorXd::Ones(d.size()));
     definite_ = (d.array() > 0.0).all();
   }
 
-  MatrixXd half(const MatrixXd& x) const {  // B = H xᵀ
-    MatrixXd b = ldlt_.transpositionsP() * x.transpose();
-    ldlt_.matrixL().solveInPlace(b);
-    return scale_.asDiagonal() * b;
-  }
+  MatrixXd half(const MatrixXd& x) const { return h_ * x.transpose(); }  // B = H xᵀ
 
   MatrixXd inner(const MatrixXd& b) const {  // x W xᵀ = Bᵀ S B
-    if (!definite_) return b.transpose() * (signed_scale_.cwiseQuotient(scale_)).asDiagonal() * b;
+    if (!definite_) return b.transpose() * sign_.asDiagonal() * b;
     MatrixXd lower = MatrixXd::Zero(b.cols(), b.cols());
     lower.selfadjointView<Eigen::Lower>().rankUpdate(b.transpose());
     return lower.selfadjointView<Eigen::Lower>();
   }
 
   MatrixXd lift(const MatrixXd& bu) const {  // W xᵀ u = Hᵀ S (B u), from B u
-    MatrixXd y = signed_scale_.asDiagonal() * bu;
-    ldlt_.matrixU().solveInPlace(y);
-    return ldlt_.transpositionsP().transpose() * y;
+    if (!definite_) return h_.transpose() * (sign_.asDiagonal() * bu);
+    return h_.transpose() * bu;
   }
 
  private:
-  Eigen::LDLT<MatrixXd> ldlt_;
-  VectorXd scale_, signed_scale_;
+  MatrixXd h_;
+  VectorXd sign_;
   bool definite_ = true;
 };
 
