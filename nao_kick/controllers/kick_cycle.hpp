@@ -420,8 +420,10 @@ class KickCycle {
                          r.swinging ? c_.torso_swing_kd : c_.torso_kd, VectorXd(), target, VectorXd::Zero(2),
                          VectorXd::Zero(2));
     }
-    std::vector<TaskSpec> tasks = upper;
-    if (r.single) {
+    std::vector<TaskSpec> tasks;
+    if (!r.single) {
+      tasks = std::move(upper);
+    } else {
       // the sole turned by the yaw, then pitched about its own y axis y' = (−sin yaw, cos yaw, 0)
       const double c = std::cos(r.yaw), s = std::sin(r.yaw);
       VectorXd v_ref(6), a_ref(6);
@@ -432,11 +434,9 @@ class KickCycle {
                           r.striking ? c_.strike_kp : c_.kick_kp, r.striking ? c_.strike_kd : c_.kick_kd,
                           VectorXd(r.p), Mat3(yaw_rotation(r.yaw) * pin::rpy::rpyToMatrix(0.0, r.pitch, 0.0)), v_ref,
                           a_ref);
-      tasks.clear();
       if (c_.torso && c_.torso_below_kick) {  // [balance,] kick, torso — or kick[, balance], torso
-        const std::vector<TaskSpec> lead(upper.begin(), upper.end() - 1);
         if (!c_.balance_first) tasks.push_back(kick);
-        tasks.insert(tasks.end(), lead.begin(), lead.end());
+        tasks.insert(tasks.end(), upper.begin(), upper.end() - 1);
         if (c_.balance_first) tasks.push_back(kick);
         tasks.push_back(upper.back());
       } else {
@@ -450,11 +450,11 @@ class KickCycle {
                        VectorXd::Zero(n), VectorXd::Zero(n));
     last_q_ = q;
     last_v_ = v;
-    last_contacts_ = contacts;
-    last_tasks_ = tasks;
-    last_contact_acc_ = contact_acc;
+    last_contacts_ = std::move(contacts);  // kept for replay(), solved from where they are kept
+    last_tasks_ = std::move(tasks);
+    last_contact_acc_ = std::move(contact_acc);
     last_cop_box_ = r.single && !c_.cop_boxes.empty() ? c_.cop_boxes[r.stance] : VectorXd();
-    std::tie(torque, qdd) = core_.solve(contacts, tasks, contact_acc, last_cop_box_);
+    std::tie(torque, qdd) = core_.solve(last_contacts_, last_tasks_, last_contact_acc_, last_cop_box_);
     return std::isfinite(torque.sum() + qdd.sum());
   }
 

@@ -254,9 +254,12 @@ class NaoCore {
     estimator_set_support(support);
     const Mat3 rot_rp = pin::rpy::rpyToMatrix(angles(0), angles(1), 0.0);
     VectorXd q = configuration(Vec3::Zero(), rot_rp, encoders);
-    pin::computeJointJacobians(model_, kin_, q);  // and the joint placements
+    // the support sole's placement and Jacobian, the kinematics of its chain only (what computeJointJacobians,
+    // updateFramePlacement and getFrameJacobian give for it)
     const pin::FrameIndex sole = soles_[support_];
-    const pin::SE3 sole_now = pin::updateFramePlacement(model_, kin_, sole);
+    frame_j_.setZero();
+    pin::computeFrameJacobian(model_, kin_, q, sole, kWorld, frame_j_);
+    const pin::SE3 sole_now = kin_.oMf[sole];
     const pin::SE3& ground = feet_[support_];
     const Mat3 yaw_fix = yaw_rotation(-(yaw_of(sole_now.rotation()) - yaw_of(ground.rotation())));
     q.segment<4>(3) = Eigen::Quaterniond(Mat3(yaw_fix * rot_rp)).coeffs();
@@ -270,8 +273,6 @@ class NaoCore {
     for (const auto& [q_child, v_child, q_parent, v_parent] : coupled_) v(v_child) = v(v_parent);
     v.segment<3>(3) = gyro;
     // the linear base velocity keeping the support foot still (the Jacobian of the pass above: see the top)
-    frame_j_.setZero();
-    pin::getFrameJacobian(model_, kin_, sole, kWorld, frame_j_);
     const Eigen::Matrix<double, 3, Eigen::Dynamic> jl = frame_j_.topRows<3>();
     v.head<3>() = jl.leftCols<3>().partialPivLu().solve(-(jl.rightCols(nv_ - 3) * v.tail(nv_ - 3)));
     est_q_ = q;

@@ -223,7 +223,8 @@ class WboscKickController:
                       if self.config.torso_gains is not None else None)
         self.posture = PostureTask(self.dyn, *self.config.posture_gains)
         self.posture.target = np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS])
-        self._position_joints = [LOLA_JOINTS.index(name) for name in self.config.position_joints]
+        # an index array: a list is converted on every use (≈ 5 µs a cycle, cold, against ≈ 1 µs)
+        self._position_joints = np.array([LOLA_JOINTS.index(name) for name in self.config.position_joints], np.intp)
         self._gaze_camera = self.dyn.frame_id("CameraBottom_frame")
         self._head = [LOLA_JOINTS.index("HeadYaw"), LOLA_JOINTS.index("HeadPitch")]
         self._head_q = np.asarray(self.dyn.lola_q)[self._head]
