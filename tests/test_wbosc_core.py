@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 from conftest import required
 
-from nao_kick.controllers import compiled
+from nao_kick.controllers import compiled, wbosc
 from nao_kick.controllers.tasks import ComTask, FrameTask, MomentumTask, OrientationTask, PostureTask, Task
 from nao_kick.controllers.wbosc import solve
 from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController, sole_cop_box
@@ -110,6 +110,54 @@ def test_core_solve_equals_the_python_solve(dyn, core, single):
                                        atol=rtol * np.abs(reference.contact_force).max())
             np.testing.assert_allclose(core.P, reference.P, atol=1e-9 * np.abs(reference.P).max())
             assert len(core.task_torques) == len(tasks)
+
+
+def _spd(rng, eigenvalues):
+    """A symmetric matrix of these eigenvalues in a random orthonormal basis."""
+    q, _ = np.linalg.qr(rng.normal(size=(len(eigenvalues), len(eigenvalues))))
+    return (q * eigenvalues) @ q.T
+
+
+@needs_core
+def test_core_psd_lstsq_is_the_python_pseudo_inverse_solution():
+    """The posture's solve (the last task's projected inertia, PSD, rank-deficient, seven orders of magnitude between
+    its largest and smallest kept eigenvalue) against ``wbosc._psd_pinv``; the rank must come from the Schur
+    complement, not from the original diagonal: two equal, largest rows make the second pivot of an unrevealing
+    order (Eigen's LDLT) zero and cut the rank at 1."""
+    rng = np.random.default_rng(3)
+    kept = 10.0 ** rng.uniform(2, 9, 14)
+    cases = [_spd(rng, np.concatenate((kept, 10.0 ** rng.uniform(-10, -7, 11))))]  # cut-off 1e-9 of the largest
+    b = rng.normal(size=(25, 14)) * 10.0 ** rng.uniform(0, 3, 14)
+    b[1] = b[0] = 30.0 * rng.normal(size=14)
+    cases.append(b @ b.T)
+    cases.append(np.zeros((25, 25)))
+    for m in cases:
+        for rhs in rng.normal(size=(3, 25)):
+            reference = wbosc._psd_pinv(m) @ rhs
+            x = compiled._wbosc_core.psd_lstsq(m, rhs)
+            np.testing.assert_allclose(x, reference, atol=1e-8 * max(np.abs(reference).max(), 1e-300))
+
+
+@needs_core
+def test_core_metric_applies_the_inverse_of_definite_and_indefinite_matrices():
+    """W = m⁻¹ as the solve applies it (x W xᵀ, W xᵀ u): through the Cholesky factor where m is positive definite, a
+    pivoted LDLᵀ with signs where rounding leaves it indefinite; an exactly singular m gives non-finite products (a
+    breakdown the caller reports)."""
+    rng = np.random.default_rng(4)
+    definite = _spd(rng, 10.0 ** rng.uniform(-2, 6, 25))
+    indefinite = _spd(rng, rng.choice((-1.0, 1.0), 25) * 10.0 ** rng.uniform(-1, 3, 25))
+    for m in (definite, indefinite):
+        inverse = np.linalg.inv(m)
+        for d in (6, 25):
+            x, u = rng.normal(size=(d, 25)), rng.normal(size=d)
+            inner, lift = compiled._wbosc_core.metric_products(m, x, u)
+            lift = lift.ravel()  # (25, 1): the core lifts matrices
+            expected_inner, expected_lift = x @ inverse @ x.T, inverse @ x.T @ u
+            np.testing.assert_allclose(inner, expected_inner, atol=1e-9 * np.abs(expected_inner).max())
+            np.testing.assert_allclose(lift, expected_lift, atol=1e-9 * np.abs(expected_lift).max())
+    singular = np.diag(np.r_[np.ones(24), 0.0])
+    inner, lift = compiled._wbosc_core.metric_products(singular, np.eye(25)[-2:], np.ones(2))
+    assert not (np.isfinite(inner).all() and np.isfinite(lift).all())
 
 
 @needs_core

@@ -8,6 +8,14 @@ using namespace nao_kick;  // NOLINT: the module binds this namespace's classes
 
 PYBIND11_MODULE(_wbosc_core, m) {
   m.doc() = "The WBOSC's compiled hot path: NaoCore (estimator, dynamics, tasks, solve) and KickCycle (a kick cycle)";
+  // the solve's two numerical kernels, for their tests
+  m.def("psd_lstsq", &psd_lstsq, py::arg("m"), py::arg("b"),
+        "m⁺ b for a symmetric positive semi-definite m (ranks cut at 1e-9 of the largest pivot)");
+  m.def("metric_products", [](const MatrixXd& m, const MatrixXd& x, const VectorXd& u) {
+    const Metric w(m);
+    const MatrixXd b = w.half(x);
+    return std::make_pair(w.inner(b), w.lift(b * u));
+  }, py::arg("m"), py::arg("x"), py::arg("u"), "(x W xᵀ, W xᵀ u) with W = m⁻¹ for a symmetric m (as the solve applies W)");
   py::class_<Pose>(m, "Pose")
       .def_readonly("rotation", &Pose::rotation)
       .def_readonly("translation", &Pose::translation);

@@ -75,14 +75,20 @@ bool lu_inverse(const MatrixXd& m, MatrixXd& inverse) {
   return true;
 }
 
-// The WBOSC's metric W = (Φ* + εI)⁻¹ (wbosc.solve), never formed: from a Cholesky factorization with diagonal
-// pivoting, P (Φ* + εI) Pᵀ = L D Lᵀ, W = Hᵀ S H with H = |D|^(-1/2) L⁻¹ P and S = sign D (the identity but where
-// rounding makes Φ* + εI indefinite). For a task's d × n x: B = H xᵀ, x W xᵀ = Bᵀ S B (half a product where S = I)
+// The WBOSC's metric W = (Φ* + εI)⁻¹ (wbosc.solve), never formed: W = Hᵀ S H with H = L⁻¹ from its Cholesky
+// factor L and S = I; where rounding makes Φ* + εI indefinite, from a factorization with diagonal pivoting,
+// P (Φ* + εI) Pᵀ = L D Lᵀ, H = |D|^(-1/2) L⁻¹ P and S = sign D. For a task's d × n x: B = H xᵀ, x W xᵀ = Bᵀ S B (half a product where S = I)
 // and W xᵀ u = Hᵀ S (B u) — products with H (one triangular inverse per cycle) in place of the triangular solves
 // with each task's right-hand sides.
 class Metric {
  public:
   explicit Metric(const MatrixXd& m) {
+    const Eigen::LLT<MatrixXd> llt(m);
+    if (llt.info() == Eigen::Success) {  // the usual case: P = I, D = S = I, H = L⁻¹
+      h_ = MatrixXd::Identity(m.rows(), m.cols());
+      llt.matrixL().solveInPlace(h_);
+      return;
+    }
     const Eigen::LDLT<MatrixXd> ldlt(m);
     const VectorXd& d = ldlt.vectorD();
     MatrixXd l_inv_p = ldlt.transpositionsP() * MatrixXd::Identity(m.rows(), m.cols());
