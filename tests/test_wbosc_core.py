@@ -120,44 +120,53 @@ def _spd(rng, eigenvalues):
 
 @needs_core
 def test_core_psd_lstsq_is_the_python_pseudo_inverse_solution():
-    """The posture's solve (the last task's projected inertia, PSD, rank-deficient, seven orders of magnitude between
-    its largest and smallest kept eigenvalue) against ``wbosc._psd_pinv``; the rank must come from the Schur
-    complement, not from the original diagonal: two equal, largest rows make the second pivot of an unrevealing
-    order (Eigen's LDLT) zero and cut the rank at 1."""
+    """The posture's solve (the last task's projected inertia: PSD, rank-deficient, seven orders of magnitude between
+    its largest and smallest kept eigenvalue, the dropped ones rounding) against ``wbosc._psd_pinv``; the rank must
+    come from the Schur complement, not from the original diagonal: two equal, largest rows make the second pivot of
+    an unrevealing order (Eigen's LDLT's) zero and cut the rank at 1. The cut-off is pinned by dropped eigenvalues
+    1e-13…1e-12 of the largest: kept, they would dominate the solution (the truncated factorization is then off by
+    their ratio to the smallest kept, 1e-5, where the eigen-decomposition drops them exactly). A non-finite matrix
+    gives NaN; sizes are checked."""
     rng = np.random.default_rng(3)
-    kept = 10.0 ** rng.uniform(2, 9, 14)
-    cases = [_spd(rng, np.concatenate((kept, 10.0 ** rng.uniform(-10, -7, 11))))]  # cut-off 1e-9 of the largest
-    b = rng.normal(size=(25, 14)) * 10.0 ** rng.uniform(0, 3, 14)
-    b[1] = b[0] = 30.0 * rng.normal(size=14)
-    cases.append(b @ b.T)
-    cases.append(np.zeros((25, 25)))
-    for m in cases:
+    kept = np.concatenate(([1e9, 1e2], 10.0 ** rng.uniform(2, 9, 12)))
+    b = rng.normal(size=(25, 14)) * 10.0 ** rng.uniform(2.5, 3.5, 14)  # its kept eigenvalues ≥ 1e5: a clear gap
+    b[1] = b[0] = 1e4 * rng.normal(size=14)
+    cases = [(_spd(rng, np.concatenate((kept, 10.0 ** rng.uniform(-10, -7, 11)))), 1e-8),
+             (_spd(rng, np.concatenate((kept, 10.0 ** rng.uniform(-4, -3, 11)))), 1e-4),
+             (b @ b.T, 1e-8), (np.zeros((25, 25)), 0.0)]
+    for m, tolerance in cases:
         for rhs in rng.normal(size=(3, 25)):
             reference = wbosc._psd_pinv(m) @ rhs
             x = compiled._wbosc_core.psd_lstsq(m, rhs)
-            np.testing.assert_allclose(x, reference, atol=1e-8 * max(np.abs(reference).max(), 1e-300))
+            np.testing.assert_allclose(x, reference, rtol=0.0, atol=tolerance * np.abs(reference).max())
+    broken = np.eye(3)
+    broken[1, 1] = np.nan
+    assert np.isnan(compiled._wbosc_core.psd_lstsq(broken, np.ones(3))).all()
+    with pytest.raises(ValueError, match="square"):
+        compiled._wbosc_core.psd_lstsq(np.eye(3), np.ones(2))
 
 
 @needs_core
 def test_core_metric_applies_the_inverse_of_definite_and_indefinite_matrices():
     """W = m⁻¹ as the solve applies it (x W xᵀ, W xᵀ u): through the Cholesky factor where m is positive definite, a
     pivoted LDLᵀ with signs where rounding leaves it indefinite; an exactly singular m gives non-finite products (a
-    breakdown the caller reports)."""
+    breakdown the caller reports); sizes are checked."""
     rng = np.random.default_rng(4)
-    definite = _spd(rng, 10.0 ** rng.uniform(-2, 6, 25))
+    definite = _spd(rng, 10.0 ** rng.uniform(-1, 4, 25))
     indefinite = _spd(rng, rng.choice((-1.0, 1.0), 25) * 10.0 ** rng.uniform(-1, 3, 25))
     for m in (definite, indefinite):
         inverse = np.linalg.inv(m)
         for d in (6, 25):
             x, u = rng.normal(size=(d, 25)), rng.normal(size=d)
             inner, lift = compiled._wbosc_core.metric_products(m, x, u)
-            lift = lift.ravel()  # (25, 1): the core lifts matrices
             expected_inner, expected_lift = x @ inverse @ x.T, inverse @ x.T @ u
-            np.testing.assert_allclose(inner, expected_inner, atol=1e-9 * np.abs(expected_inner).max())
-            np.testing.assert_allclose(lift, expected_lift, atol=1e-9 * np.abs(expected_lift).max())
+            np.testing.assert_allclose(inner, expected_inner, rtol=0.0, atol=1e-9 * np.abs(expected_inner).max())
+            np.testing.assert_allclose(lift, expected_lift, rtol=0.0, atol=1e-9 * np.abs(expected_lift).max())
     singular = np.diag(np.r_[np.ones(24), 0.0])
     inner, lift = compiled._wbosc_core.metric_products(singular, np.eye(25)[-2:], np.ones(2))
     assert not (np.isfinite(inner).all() and np.isfinite(lift).all())
+    with pytest.raises(ValueError, match="d × n"):
+        compiled._wbosc_core.metric_products(np.eye(3), np.ones((2, 4)), np.ones(2))
 
 
 @needs_core

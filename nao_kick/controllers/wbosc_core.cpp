@@ -12,10 +12,13 @@ PYBIND11_MODULE(_wbosc_core, m) {
   m.def("psd_lstsq", &psd_lstsq, py::arg("m"), py::arg("b"),
         "m⁺ b for a symmetric positive semi-definite m (ranks cut at 1e-9 of the largest pivot)");
   m.def("metric_products", [](const MatrixXd& m, const MatrixXd& x, const VectorXd& u) {
+    if (m.rows() != m.cols() || x.cols() != m.rows() || u.size() != x.rows())
+      throw std::invalid_argument("metric_products: m must be n × n, x d × n and u of size d");
     const Metric w(m);
     const MatrixXd b = w.half(x);
-    return std::make_pair(w.inner(b), w.lift(b * u));
-  }, py::arg("m"), py::arg("x"), py::arg("u"), "(x W xᵀ, W xᵀ u) with W = m⁻¹ for a symmetric m (as the solve applies W)");
+    return std::make_pair(w.inner(b), VectorXd(w.lift(b * u)));
+  }, py::arg("m"), py::arg("x"), py::arg("u"),
+        "(x W xᵀ, W xᵀ u) with W = m⁻¹ for a symmetric m (as the solve applies W)");
   py::class_<Pose>(m, "Pose")
       .def_readonly("rotation", &Pose::rotation)
       .def_readonly("translation", &Pose::translation);

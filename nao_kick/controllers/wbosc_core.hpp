@@ -77,9 +77,9 @@ bool lu_inverse(const MatrixXd& m, MatrixXd& inverse) {
 
 // The WBOSC's metric W = (Φ* + εI)⁻¹ (wbosc.solve), never formed: W = Hᵀ S H with H = L⁻¹ from its Cholesky
 // factor L and S = I; where rounding makes Φ* + εI indefinite, from a factorization with diagonal pivoting,
-// P (Φ* + εI) Pᵀ = L D Lᵀ, H = |D|^(-1/2) L⁻¹ P and S = sign D. For a task's d × n x: B = H xᵀ, x W xᵀ = Bᵀ S B (half a product where S = I)
-// and W xᵀ u = Hᵀ S (B u) — products with H (one triangular inverse per cycle) in place of the triangular solves
-// with each task's right-hand sides.
+// P (Φ* + εI) Pᵀ = L D Lᵀ, H = |D|^(-1/2) L⁻¹ P and S = sign D. For a task's d × n x: B = H xᵀ, x W xᵀ = Bᵀ S B
+// (half a product where S = I) and W xᵀ u = Hᵀ S (B u) — products with H (one triangular inverse per cycle) in
+// place of the triangular solves with each task's right-hand sides.
 class Metric {
  public:
   explicit Metric(const MatrixXd& m) {
@@ -90,7 +90,7 @@ class Metric {
       return;
     }
     const Eigen::LDLT<MatrixXd> ldlt(m);
-    const VectorXd& d = ldlt.vectorD();
+    const VectorXd d = ldlt.vectorD();
     MatrixXd l_inv_p = ldlt.transpositionsP() * MatrixXd::Identity(m.rows(), m.cols());
     ldlt.matrixL().solveInPlace(l_inv_p);
     // an exactly singular m: an infinite scale, a breakdown downstream
@@ -125,11 +125,13 @@ class Metric {
 // complete diagonal pivoting (each step pivots on the largest diagonal entry of the Schur complement left, so
 // the pivots come out non-increasing; Eigen's LDLT pivots on the original diagonal and does not reveal the
 // rank) stops at rank r: P m Pᵀ ≈ L D Lᵀ with L (n × r) unit lower trapezoidal, so
-// m⁺ = Pᵀ L C⁻¹ D⁻¹ C⁻¹ Lᵀ P with C = Lᵀ L (r × r, well conditioned: |L| ≤ 1). Not the basic solution of a
-// truncated factorization: the directions cut off are small, not null, and it can put large components there
-// (a test's torques differed by 90 N·m).
+// m⁺ = Pᵀ L C⁻¹ D⁻¹ C⁻¹ Lᵀ P with C = Lᵀ L (r × r; |L| ≤ 1 keeps it well conditioned in practice). Not a basic
+// solution (a pivoted QR's put large components in the directions cut off, which are small, not null: a test's
+// torques differed by 90 N·m). A non-finite m gives NaN (a breakdown the caller reports).
 VectorXd psd_lstsq(const MatrixXd& m, const VectorXd& b) {
   const Eigen::Index n = m.rows();
+  if (m.cols() != n || b.size() != n) throw std::invalid_argument("psd_lstsq: m must be square and b of its size");
+  if (!m.allFinite()) return VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
   MatrixXd a = 0.5 * (m + m.transpose());  // columns < r: L below the diagonal; the rest: the Schur complement
   Eigen::VectorXi perm = Eigen::VectorXi::LinSpaced(n, 0, static_cast<int>(n) - 1);
   VectorXd d(n);
