@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -35,6 +36,11 @@ def _format(value: object) -> str:
     if isinstance(value, list):
         return "[" + ", ".join(_format(v) for v in value) + "]"
     return str(value) if isinstance(value, int | str) else f"{value:.4g}"
+
+
+def _share(value: float) -> str:
+    """A share as a percentage, 5 wide; "—" for NaN (nothing to measure)."""
+    return "    —" if math.isnan(value) else f"{value:5.0%}"
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
@@ -272,10 +278,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         out = run(kicks_per_foot=args.kicks, workers=args.workers)
         print(f"strike {out['strike_speed_mps']} m/s, seeds {out['seeds'][0]}…{out['seeds'][1]} × both feet; "
               f"{out['conditions']}")
-        print(f"{'variant':30s} falls  ball [m/s]  travel [m]  peak tilt [°]")
+        print(f"{'variant':30s} falls  ball [m/s]  travel [m]  peak tilt [°]  standing: sole unloaded  gyro [rad/s]")
         for row in out["rows"]:
             print(f"{row['variant']:30s} {row['falls']:2d}/{row['kicks']:<2d}   {row['ball_speed_mps_median']:5.2f}"
-                  f"       {row['ball_travel_m_median']:5.2f}        {row['peak_tilt_deg_median']:5.1f}")
+                  f"       {row['ball_travel_m_median']:5.2f}        {row['peak_tilt_deg_median']:5.1f}"
+                  f"                 {_share(row['standing_unloaded_share_median'])}        "
+                  f"{row['standing_gyro_rms_median']:5.2f}")
     elif args.name == "push":
         from nao_kick.bench.push import run
 

@@ -282,8 +282,41 @@ def test_the_latency_bench_separates_the_v6_delays_and_rejects_unknown_variants(
     assert (no_sensor.control_dt, no_sensor.sensor_delay) == (v6.control_dt, 0) and v6.sensor_delay == 1
     assert (with_sensor.control_dt, with_sensor.sensor_delay) == (v5.control_dt, 1) and v5.sensor_delay == 0
     assert VARIANTS["v6, prediction 24 ms"][1]["prediction_horizon_s"] == pytest.approx(v6.round_trip_s - v6.control_dt)
+    for timing in ("v5", "v6"):
+        for extra in (0, 1):
+            held = VARIANTS[f"{timing}, extra delay {'+1 cycle' if extra else 0}"]
+            assert held[0] == VARIANTS[timing][0] and held[2].extra_command_delay == (extra, extra)
+    assert VARIANTS["v6"][2] is None  # v1's randomization: the extra delay drawn per robot
     with pytest.raises(ValueError, match="variants"):
         run(variants=("v7",))
+
+
+def test_the_standing_monitor_counts_unloaded_soles_and_the_gyro_from_the_plans_end_only():
+    from types import SimpleNamespace
+
+    from nao_kick.bench.latency import StandingMonitor
+    from nao_kick.robot.estimation import TOUCHDOWN_KG
+
+    spec = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none").robot_spec
+    layout = spec.observation_layout
+    controller = SimpleNamespace(spec=spec, plan_delay=0.1, plan=SimpleNamespace(t_done=2.0))
+
+    def reading(t: float, left_kg: float, right_kg: float, gyro: tuple[float, float, float]) -> np.ndarray:
+        obs = np.zeros(max(end for _, end in layout.values()))
+        obs[layout["time"][0]] = t
+        fsr = slice(*layout["fsr"])
+        obs[fsr] = np.repeat((left_kg / 4, right_kg / 4), 4)
+        obs[slice(*layout["gyroscope"])] = gyro
+        return obs
+
+    monitor = StandingMonitor()
+    assert np.isnan(monitor.unloaded_share) and np.isnan(monitor.gyro_rms)
+    monitor(reading(2.05, 0.0, 0.0, (9.0, 9.0, 9.0)), controller)  # the plan's clock at 1.95 s: not yet over
+    assert monitor.cycles == 0
+    monitor(reading(2.1, 2.6, 2.7, (0.3, 0.0, 0.4)), controller)  # both soles loaded
+    monitor(reading(2.2, 2.6, 0.9 * TOUCHDOWN_KG, (0.0, 0.0, 0.0)), controller)  # the right sole unloaded
+    assert monitor.cycles == 2 and monitor.unloaded_share == pytest.approx(0.5)
+    assert monitor.gyro_rms == pytest.approx(np.sqrt(0.25 / 2))
 
 
 def test_keyframe_mirror_is_an_involution_and_keeps_the_symmetric_home():

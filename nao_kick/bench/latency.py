@@ -9,50 +9,107 @@ from the V5 (``robot/timing.py``):
   delay), and the two halfway presets: 12 ms cycles without the sensor delay, 10 ms cycles with it;
 - the WBOSC's state prediction horizon at V6 (``WboscConfig.prediction_horizon_s``; by default the command delay,
   one cycle): none, and the whole 24 ms from the reading to the command;
-- the τ → position interface: the integration interface (``WboscConfig(interface="integration")``) at both timings.
+- the τ → position interface: the integration interface (``WboscConfig(interface="integration")``) at both timings;
+- the randomization's extra cycle of command delay (``DomainRandomization.extra_command_delay``, drawn 0 or 1 per
+  robot in every other row) held at 0 or at 1, at both timings.
 
-Each row: the kicks that fell, and the medians of the ball's speed, its travel and the torso's peak tilt.
+Each row: the kicks that fell, the medians of the ball's speed, its travel and the torso's peak tilt, and how the
+robot stands once the kick is over (from the plan's end to the episode's, the kicks that fell until they fell):
+the share of control cycles in which a sole's FSRs read less than a foot on the ground (``TOUCHDOWN_KG``: a foot
+chattering on the carpet) and the RMS of the gyroscope [rad/s].
 """
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from nao_kick.env.randomization import DomainRandomization
+from nao_kick.robot.estimation import TOUCHDOWN_KG
 from nao_kick.robot.timing import PHYSICS_DT, TIMING_PRESETS, Timing
+
+if TYPE_CHECKING:
+    from nao_kick.controllers.wbosc_kick import WboscKickController
 
 SEED = 5200  # tuning seeds (README, "Seeds"): no evaluation uses them
 STRIKE_SPEED = 1.3  # [m/s] within every calibration's usable range at V5
 KICKS_PER_FOOT = 8
 
 V5, V6 = TIMING_PRESETS["v5"], TIMING_PRESETS["v6"]
-# name → (timing, WboscConfig overrides)
-VARIANTS: dict[str, tuple[Timing, dict]] = {
-    "v5": (V5, {}),
-    "v6": (V6, {}),
-    "12 ms, no sensor delay": (Timing("v6", PHYSICS_DT, V6.control_dt, command_delay=1, sensor_delay=0), {}),
-    "10 ms, 1-cycle sensor delay": (Timing("v5", PHYSICS_DT, V5.control_dt, command_delay=1, sensor_delay=1), {}),
-    "v6, no prediction": (V6, {"prediction_horizon_s": 0.0}),
-    "v6, prediction 24 ms": (V6, {"prediction_horizon_s": 2 * V6.control_dt}),
-    "v5, integration interface": (V5, {"interface": "integration"}),
-    "v6, integration interface": (V6, {"interface": "integration"}),
+
+
+def _held(extra_cycles: int) -> DomainRandomization:
+    """v1's randomization with its extra command delay held at ``extra_cycles``."""
+    return DomainRandomization(extra_command_delay=(extra_cycles, extra_cycles))
+
+
+# name → (timing, WboscConfig overrides, the robot's randomization: None for v1's)
+VARIANTS: dict[str, tuple[Timing, dict, DomainRandomization | None]] = {
+    "v5": (V5, {}, None),
+    "v6": (V6, {}, None),
+    "12 ms, no sensor delay": (Timing("v6", PHYSICS_DT, V6.control_dt, command_delay=1, sensor_delay=0), {}, None),
+    "10 ms, 1-cycle sensor delay": (Timing("v5", PHYSICS_DT, V5.control_dt, command_delay=1, sensor_delay=1), {},
+                                    None),
+    "v6, no prediction": (V6, {"prediction_horizon_s": 0.0}, None),
+    "v6, prediction 24 ms": (V6, {"prediction_horizon_s": 2 * V6.control_dt}, None),
+    "v5, integration interface": (V5, {"interface": "integration"}, None),
+    "v6, integration interface": (V6, {"interface": "integration"}, None),
+    "v5, extra delay 0": (V5, {}, _held(0)),
+    "v5, extra delay +1 cycle": (V5, {}, _held(1)),
+    "v6, extra delay 0": (V6, {}, _held(0)),
+    "v6, extra delay +1 cycle": (V6, {}, _held(1)),
 }
 
 Job = tuple[str, str, int, float]  # variant, foot, seed, strike speed [m/s]
 
 
-def _kick(job: Job) -> tuple[bool, float, float, float]:
-    """One kick (the calibration's straight kick): (fell, ball speed [m/s], ball travel [m], peak tilt [deg])."""
+class StandingMonitor:
+    """How the robot stands after the kick: an observer of ``straight_kick`` that, from the plan's end
+    (``KickPlan.t_done`` on the plan's clock) on, counts the cycles in which a sole's FSRs sum to less than
+    ``TOUCHDOWN_KG`` and accumulates the gyroscope's squared norm."""
+
+    def __init__(self) -> None:
+        self.cycles = self.unloaded = 0
+        self._gyro_sq = 0.0
+
+    def __call__(self, obs: np.ndarray, controller: WboscKickController) -> None:
+        layout = controller.spec.observation_layout
+        t = float(obs[layout["time"][0]])
+        if t - controller.plan_delay < controller.plan.t_done:
+            return
+        fsr = obs[slice(*layout["fsr"])]
+        self.cycles += 1
+        self.unloaded += int(min(float(fsr[:4].sum()), float(fsr[4:].sum())) < TOUCHDOWN_KG)
+        self._gyro_sq += float(np.sum(np.square(obs[slice(*layout["gyroscope"])])))
+
+    @property
+    def unloaded_share(self) -> float:
+        """The share of the standing cycles with a sole unloaded (NaN before any)."""
+        return self.unloaded / self.cycles if self.cycles else math.nan
+
+    @property
+    def gyro_rms(self) -> float:
+        """The gyroscope's RMS [rad/s] over the standing cycles (NaN before any)."""
+        return math.sqrt(self._gyro_sq / self.cycles) if self.cycles else math.nan
+
+
+def _kick(job: Job) -> tuple[bool, float, float, float, float, float]:
+    """One kick (the calibration's straight kick): (fell, ball speed [m/s], ball travel [m], peak tilt [deg],
+    unloaded share, gyro RMS [rad/s] standing after it)."""
     from nao_kick.calibration.kick import straight_kick
     from nao_kick.controllers.wbosc_kick import WboscConfig
 
     variant, foot, seed, speed = job
-    timing, overrides = VARIANTS[variant]
-    info = straight_kick(foot, 0.0, seed, timing, WboscConfig(strike_speed=speed, aim_correction=False, **overrides))
+    timing, overrides, randomization = VARIANTS[variant]
+    standing = StandingMonitor()
+    info = straight_kick(foot, 0.0, seed, timing, WboscConfig(strike_speed=speed, aim_correction=False, **overrides),
+                         randomization, standing)
     return bool(info["fell"]), float(info["ball_speed_mps"]), float(info["ball_travel_m"]), \
-        float(info["peak_tilt_deg"])
+        float(info["peak_tilt_deg"]), standing.unloaded_share, standing.gyro_rms
 
 
 def run(variants: tuple[str, ...] = tuple(VARIANTS), kicks_per_foot: int = KICKS_PER_FOOT,
@@ -73,7 +130,15 @@ def run(variants: tuple[str, ...] = tuple(VARIANTS), kicks_per_foot: int = KICKS
         rows.append({"variant": v, "kicks": len(mine), "falls": int(mine[:, 0].sum()),
                      "ball_speed_mps_median": float(np.nanmedian(mine[:, 1])),
                      "ball_travel_m_median": float(np.nanmedian(mine[:, 2])),
-                     "peak_tilt_deg_median": float(np.nanmedian(mine[:, 3]))})
+                     "peak_tilt_deg_median": float(np.nanmedian(mine[:, 3])),
+                     "standing_unloaded_share_median": _nanmedian(mine[:, 4]),
+                     "standing_gyro_rms_median": _nanmedian(mine[:, 5])})
     return {"benchmark": "latency", "strike_speed_mps": strike_speed, "seeds": [SEED, SEED + kicks_per_foot - 1],
             "conditions": "straight kicks from the nominal spot, both feet, randomized robot, nominal noise, "
                           "vision_model ball", "rows": rows}
+
+
+def _nanmedian(values: np.ndarray) -> float:
+    """The median of the finite values (NaN where none: no kick of the row stood to its plan's end)."""
+    finite = values[np.isfinite(values)]
+    return float(np.median(finite)) if finite.size else math.nan

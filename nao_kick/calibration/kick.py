@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from typing import TYPE_CHECKING
 
@@ -26,7 +27,8 @@ from nao_kick.controllers.kick_calibration import (
 )
 
 if TYPE_CHECKING:
-    from nao_kick.controllers.wbosc_kick import WboscConfig
+    from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+    from nao_kick.env.randomization import DomainRandomization
     from nao_kick.robot.timing import Timing
 
 # Calibration seeds start here: the evaluations and protocols use seeds below 100 000 (README, "Seeds").
@@ -35,15 +37,19 @@ CONDITIONS = {"noise": "nominal", "ball_obs": "vision_model", "randomize": True}
 Job = tuple[str, float, float, str, str, int]  # foot, ball offset [m], strike speed [m/s], balance, timing, seed
 
 
-def straight_kick(foot: str, ball_offset_x: float, seed: int, timing: str | Timing, config: WboscConfig) -> dict:
+def straight_kick(foot: str, ball_offset_x: float, seed: int, timing: str | Timing, config: WboscConfig,
+                  randomization: DomainRandomization | None = None,
+                  observer: Callable[[np.ndarray, WboscKickController], None] | None = None) -> dict:
     """One straight kick of ``WboscKickController(config)`` with ``foot`` from its nominal spot + ``ball_offset_x``
-    [m], commanded ``CALIBRATION_DISTANCE`` straight ahead, under ``CONDITIONS`` at ``timing``: the last step's
-    info."""
+    [m], commanded ``CALIBRATION_DISTANCE`` straight ahead, under ``CONDITIONS`` at ``timing`` (the robot
+    randomized within ``randomization``'s ranges where given): the last step's info. ``observer(obs, controller)``
+    sees every step's observation after the controller's action."""
     from nao_kick.controllers.wbosc_kick import WboscKickController
     from nao_kick.env.kick_env import NaoKickEnv
     from nao_kick.env.scenario import KickScenario, KickTask
 
-    env = NaoKickEnv(timing=timing, **CONDITIONS)
+    conditions = CONDITIONS if randomization is None else {**CONDITIONS, "randomize": randomization}
+    env = NaoKickEnv(timing=timing, **conditions)
     try:
         controller = WboscKickController(env.robot_spec, config)
         ball = KickScenario().nominal_spot(foot) + np.array((ball_offset_x, 0.0))
@@ -51,6 +57,8 @@ def straight_kick(foot: str, ball_offset_x: float, seed: int, timing: str | Timi
         controller.reset(obs)
         while True:
             obs, _, terminated, truncated, info = env.step(controller.act(obs))
+            if observer is not None:
+                observer(obs, controller)
             if terminated or truncated:
                 return info
     finally:
