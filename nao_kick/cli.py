@@ -38,9 +38,9 @@ def _format(value: object) -> str:
     return str(value) if isinstance(value, int | str) else f"{value:.4g}"
 
 
-def _share(value: float) -> str:
-    """A share as a percentage, 5 wide; "—" for NaN (nothing to measure)."""
-    return "    —" if math.isnan(value) else f"{value:5.0%}"
+def _number(value: float, spec: str) -> str:
+    """``value`` formatted by ``spec`` (a width first); "—" in that width for NaN (nothing measured)."""
+    return f"{'—':>{int(spec.split('.')[0])}}" if math.isnan(value) else f"{value:{spec}}"
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
@@ -278,12 +278,16 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         out = run(kicks_per_foot=args.kicks, workers=args.workers)
         print(f"strike {out['strike_speed_mps']} m/s, seeds {out['seeds'][0]}…{out['seeds'][1]} × both feet; "
               f"{out['conditions']}")
-        print(f"{'variant':30s} falls  ball [m/s]  travel [m]  peak tilt [°]  standing: sole unloaded  gyro [rad/s]")
+        print(f"{'variant':30s} falls  ball [m/s]  travel [m]  peak tilt [°]   standing (kicks that stood): "
+              "sole unloaded  gyro [rad/s]")
         for row in out["rows"]:
-            print(f"{row['variant']:30s} {row['falls']:2d}/{row['kicks']:<2d}   {row['ball_speed_mps_median']:5.2f}"
-                  f"       {row['ball_travel_m_median']:5.2f}        {row['peak_tilt_deg_median']:5.1f}"
-                  f"                 {_share(row['standing_unloaded_share_median'])}        "
-                  f"{row['standing_gyro_rms_median']:5.2f}")
+            medians = (_number(row["ball_speed_mps_median"], "5.2f"), _number(row["ball_travel_m_median"], "5.2f"),
+                       _number(row["peak_tilt_deg_median"], "5.1f"))
+            standing = (_number(row["standing_unloaded_share_median"], "5.0%"),
+                        _number(row["standing_gyro_rms_median"], "5.2f"))
+            print(f"{row['variant']:30s} {row['falls']:2d}/{row['kicks']:<2d}   {medians[0]}       {medians[1]}"
+                  f"        {medians[2]}                    {row['standing_kicks']:2d}      {standing[0]}         "
+                  f"{standing[1]}")
     elif args.name == "push":
         from nao_kick.bench.push import run
 

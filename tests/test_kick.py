@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,6 +12,7 @@ from nao_kick.controllers import CONTROLLERS, make_controller
 from nao_kick.controllers import kick_planner as kp
 from nao_kick.controllers.kick_planner import TOE_X, KickPlan, KickTiming, choose_foot, sole_footprint
 from nao_kick.env.kick_env import NaoKickEnv
+from nao_kick.env.randomization import DomainRandomization
 from nao_kick.env.scenario import KickTask
 from nao_kick.robot import nao_v5 as nao
 
@@ -285,7 +287,8 @@ def test_the_latency_bench_separates_the_v6_delays_and_rejects_unknown_variants(
     for timing in ("v5", "v6"):
         for extra in (0, 1):
             held = VARIANTS[f"{timing}, extra delay {'+1 cycle' if extra else 0}"]
-            assert held[0] == VARIANTS[timing][0] and held[2].extra_command_delay == (extra, extra)
+            assert held[:2] == VARIANTS[timing][:2]  # the same timing, no overrides: only the delay held
+            assert held[2] == dataclasses.replace(DomainRandomization(), extra_command_delay=(extra, extra))
     assert VARIANTS["v6"][2] is None  # v1's randomization: the extra delay drawn per robot
     with pytest.raises(ValueError, match="variants"):
         run(variants=("v7",))
@@ -317,6 +320,46 @@ def test_the_standing_monitor_counts_unloaded_soles_and_the_gyro_from_the_plans_
     monitor(reading(2.2, 2.6, 0.9 * TOUCHDOWN_KG, (0.0, 0.0, 0.0)), controller)  # the right sole unloaded
     assert monitor.cycles == 2 and monitor.unloaded_share == pytest.approx(0.5)
     assert monitor.gyro_rms == pytest.approx(np.sqrt(0.25 / 2))
+
+
+def test_straight_kick_randomizes_within_the_given_ranges_and_shows_the_observer_every_step():
+    from nao_kick.calibration.kick import straight_kick
+    from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+
+    seen: list[tuple[float, bool]] = []
+    queue: list[int] = []
+    original = NaoKickEnv.reset
+
+    def reset(env, **kwargs):  # the command queue the robot was randomized to
+        out = original(env, **kwargs)
+        queue.append(len(env.sim._pending) - env.timing.command_delay)
+        return out
+
+    def observer(obs: np.ndarray, controller: WboscKickController) -> None:
+        seen.append((float(obs[controller.spec.observation_layout["time"][0]]), isinstance(controller,
+                                                                                            WboscKickController)))
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(NaoKickEnv, "reset", reset)
+        # seed 5202's robot draws no extra delay from v1's ranges (straight_kick's default)
+        straight_kick("left", 0.0, 5202, "v5", WboscConfig(strike_speed=1.0, aim_correction=False))
+        info = straight_kick("left", 0.0, 5202, "v5", WboscConfig(strike_speed=1.0, aim_correction=False),
+                             DomainRandomization(extra_command_delay=(1, 1)), observer)
+    assert queue == [0, 1]
+    times = np.array([t for t, _ in seen])
+    assert all(ok for _, ok in seen) and len(seen) == round(times[-1] / 0.01)  # every step, none twice
+    np.testing.assert_allclose(np.diff(times), 0.01, rtol=1e-4)  # (float32 observations)
+    assert info["ball_touched"]
+
+
+def test_the_latency_medians_skip_nan_and_the_cli_prints_a_dash_for_it():
+    from nao_kick.bench.latency import _nanmedian
+    from nao_kick.cli import _number
+
+    assert np.isnan(_nanmedian(np.array([np.nan, np.nan]))) and np.isnan(_nanmedian(np.array([])))
+    assert _nanmedian(np.array([np.nan, 3.0, 1.0, 2.0])) == 2.0
+    assert _number(float("nan"), "5.2f") == "    —" and _number(0.288, "5.0%") == "  29%"
+    assert _number(1.234, "5.1f") == "  1.2"
 
 
 def test_keyframe_mirror_is_an_involution_and_keeps_the_symmetric_home():

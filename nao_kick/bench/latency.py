@@ -14,9 +14,10 @@ from the V5 (``robot/timing.py``):
   robot in every other row) held at 0 or at 1, at both timings.
 
 Each row: the kicks that fell, the medians of the ball's speed, its travel and the torso's peak tilt, and how the
-robot stands once the kick is over (from the plan's end to the episode's, the kicks that fell until they fell):
-the share of control cycles in which a sole's FSRs read less than a foot on the ground (``TOUCHDOWN_KG``: a foot
-chattering on the carpet) and the RMS of the gyroscope [rad/s].
+robot stands once the kick is over, over the kicks that did not fall (from the plan's end to the episode's): the
+medians of each kick's share of control cycles in which a sole's FSRs read less than a foot on the ground
+(``TOUCHDOWN_KG``: a foot chattering on the carpet) and of each kick's gyroscope RMS [rad/s] (the RMS of the angular
+rate's norm), and how many kicks they are over.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from nao_kick.env.randomization import DomainRandomization
-from nao_kick.robot.estimation import TOUCHDOWN_KG
+from nao_kick.robot.estimation import TOUCHDOWN_KG, foot_loads
 from nao_kick.robot.timing import PHYSICS_DT, TIMING_PRESETS, Timing
 
 if TYPE_CHECKING:
@@ -69,12 +70,12 @@ Job = tuple[str, str, int, float]  # variant, foot, seed, strike speed [m/s]
 
 class StandingMonitor:
     """How the robot stands after the kick: an observer of ``straight_kick`` that, from the plan's end
-    (``KickPlan.t_done`` on the plan's clock) on, counts the cycles in which a sole's FSRs sum to less than
-    ``TOUCHDOWN_KG`` and accumulates the gyroscope's squared norm."""
+    (``KickPlan.t_done`` on the plan's clock, as of the controller's last cycle) on, counts the cycles in which a
+    sole's FSRs sum to less than ``TOUCHDOWN_KG`` and accumulates the gyroscope's squared norm [rad²/s²]."""
 
     def __init__(self) -> None:
         self.cycles = self.unloaded = 0
-        self._gyro_sq = 0.0
+        self.gyro_sq_sum = 0.0
 
     def __call__(self, obs: np.ndarray, controller: WboscKickController) -> None:
         layout = controller.spec.observation_layout
@@ -83,8 +84,8 @@ class StandingMonitor:
             return
         fsr = obs[slice(*layout["fsr"])]
         self.cycles += 1
-        self.unloaded += int(min(float(fsr[:4].sum()), float(fsr[4:].sum())) < TOUCHDOWN_KG)
-        self._gyro_sq += float(np.sum(np.square(obs[slice(*layout["gyroscope"])])))
+        self.unloaded += int(min(foot_loads(fsr)) < TOUCHDOWN_KG)
+        self.gyro_sq_sum += float(np.sum(np.square(obs[slice(*layout["gyroscope"])])))
 
     @property
     def unloaded_share(self) -> float:
@@ -94,7 +95,7 @@ class StandingMonitor:
     @property
     def gyro_rms(self) -> float:
         """The gyroscope's RMS [rad/s] over the standing cycles (NaN before any)."""
-        return math.sqrt(self._gyro_sq / self.cycles) if self.cycles else math.nan
+        return math.sqrt(self.gyro_sq_sum / self.cycles) if self.cycles else math.nan
 
 
 def _kick(job: Job) -> tuple[bool, float, float, float, float, float]:
@@ -127,18 +128,21 @@ def run(variants: tuple[str, ...] = tuple(VARIANTS), kicks_per_foot: int = KICKS
     rows = []
     for v in variants:
         mine = np.array([r for job, r in zip(jobs, results, strict=True) if job[0] == v], dtype=float)
+        stood = mine[(mine[:, 0] == 0) & np.isfinite(mine[:, 4])]  # standing measured, no fall
         rows.append({"variant": v, "kicks": len(mine), "falls": int(mine[:, 0].sum()),
-                     "ball_speed_mps_median": float(np.nanmedian(mine[:, 1])),
-                     "ball_travel_m_median": float(np.nanmedian(mine[:, 2])),
-                     "peak_tilt_deg_median": float(np.nanmedian(mine[:, 3])),
-                     "standing_unloaded_share_median": _nanmedian(mine[:, 4]),
-                     "standing_gyro_rms_median": _nanmedian(mine[:, 5])})
+                     "ball_speed_mps_median": _nanmedian(mine[:, 1]),
+                     "ball_travel_m_median": _nanmedian(mine[:, 2]),
+                     "peak_tilt_deg_median": _nanmedian(mine[:, 3]),
+                     "standing_kicks": len(stood),
+                     "standing_unloaded_share_median": _nanmedian(stood[:, 4]),
+                     "standing_gyro_rms_median": _nanmedian(stood[:, 5])})
     return {"benchmark": "latency", "strike_speed_mps": strike_speed, "seeds": [SEED, SEED + kicks_per_foot - 1],
             "conditions": "straight kicks from the nominal spot, both feet, randomized robot, nominal noise, "
                           "vision_model ball", "rows": rows}
 
 
 def _nanmedian(values: np.ndarray) -> float:
-    """The median of the finite values (NaN where none: no kick of the row stood to its plan's end)."""
+    """The median of the finite values (NaN where there are none, e.g. no kick of the row stood to its plan's
+    end)."""
     finite = values[np.isfinite(values)]
     return float(np.median(finite)) if finite.size else math.nan

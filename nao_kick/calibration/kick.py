@@ -43,7 +43,8 @@ def straight_kick(foot: str, ball_offset_x: float, seed: int, timing: str | Timi
     """One straight kick of ``WboscKickController(config)`` with ``foot`` from its nominal spot + ``ball_offset_x``
     [m], commanded ``CALIBRATION_DISTANCE`` straight ahead, under ``CONDITIONS`` at ``timing`` (the robot
     randomized within ``randomization``'s ranges where given): the last step's info. ``observer(obs, controller)``
-    sees every step's observation after the controller's action."""
+    sees every step's observation (the terminating step's too, not the reset's) after the controller acted on the
+    one before."""
     from nao_kick.controllers.wbosc_kick import WboscKickController
     from nao_kick.env.kick_env import NaoKickEnv
     from nao_kick.env.scenario import KickScenario, KickTask
