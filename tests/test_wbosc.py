@@ -243,3 +243,28 @@ def test_push_on_one_foot_balance_on_survives_where_balance_off_falls():
     on = [trial(8.0, True, seed) for seed in range(10)]
     off = [trial(8.0, False, seed) for seed in range(10)]
     assert sum(on) >= 9 and sum(off) <= 1, (on, off)
+
+
+def test_the_black_box_feeds_forward_the_measured_speed_blended_with_the_integrated_one():
+    from nao_kick.controllers.interfaces import BlackBoxInterface, ServoGains
+
+    rng = np.random.default_rng(3)
+    n = 25
+    gains = ServoGains(list(rng.uniform(20, 120, n)), list(rng.uniform(0.1, 3.0, n)))
+    K, D = np.array(gains.K), np.array(gains.D)
+    q, tau = rng.normal(0, 0.3, n), rng.normal(0, 2.0, n)
+    qd1, qd2, qdd1, qdd2 = (rng.normal(0, 1.0, n) for _ in range(4))
+    dt = 0.012
+    measured = BlackBoxInterface(gains)  # by default the speed as measured: q + (τ + D·q̇)/K, exactly
+    for qd, qdd in ((qd1, np.full(n, np.nan)), (qd2, qdd2)):  # (nothing integrated leaks in, not even a NaN)
+        np.testing.assert_array_equal(measured.targets(q, qd, tau, qdd, dt), q + (tau + D * qd) / K)
+    a = 0.35
+    blended = BlackBoxInterface(gains, drift_correction=a)
+    np.testing.assert_allclose(blended.targets(q, qd1, tau, qdd1, dt), q + (tau + D * qd1) / K, rtol=1e-12)
+    expected = a * qd2 + (1 - a) * (qd1 + qdd1 * dt)  # the first cycle's speed integrated over dt
+    np.testing.assert_allclose(blended.targets(q, qd2, tau, qdd2, dt), q + (tau + D * expected) / K, rtol=1e-12)
+    blended.reset()  # a new episode forgets the integrated speed
+    np.testing.assert_allclose(blended.targets(q, qd2, tau, qdd2, dt), q + (tau + D * qd2) / K, rtol=1e-12)
+    for bad in (0.0, 1.5):
+        with pytest.raises(ValueError, match="drift_correction"):
+            BlackBoxInterface(gains, drift_correction=bad)

@@ -221,6 +221,7 @@ def test_core_estimator_follows_the_python_estimator_through_a_support_change(dy
 
 # (timing, stiffness actions, ball observation, config): every branch of the compiled cycle
 CYCLE_VARIANTS = {"cmm-blackbox": ("v5", False, "oracle", {}),
+                  "blackbox-v6-blended-speed": ("v6", False, "oracle", {}),  # BLACKBOX_DRIFT_CORRECTION["v6"] < 1
                   "cp-integration-v6-stiffness": ("v6", True, "oracle", {"balance": "cp", "interface": "integration"}),
                   "foot-above-balance": ("v5", False, "oracle", {"balance_first": False, "position_joints": ()}),
                   "torso-below-kick-without-balance": ("v5", False, "oracle", {"torso_below_kick": True,

@@ -1,7 +1,11 @@
 """Turning WBOSC torques into what the NAO accepts: joint position targets (and stiffness).
 
 - ``BlackBoxInterface``: the servo is taken as a P(D) loop τ = K(q_des − q) − D·q̇, so
-  q_des = q + (τ + D·q̇)/K. K and D per joint come from ``identify_servo_gains``, not from constants.
+  q_des = q + (τ + D·q̇)/K. K and D per joint come from ``identify_servo_gains``, not from constants. The
+  q̇ fed forward may be the measured one blended with the one the WBOSC's q̈ integrates to, as the integration
+  interface's velocity (``drift_correction``: the measured share, 1 by default): the measured speed, a round trip
+  late, fed forward at the servo's D made the V6 robot with an extra cycle of latency chatter on its feet
+  (``nao-kick bench latency``; the kick controller's share per timing: ``wbosc_kick.BLACKBOX_DRIFT_CORRECTION``).
 - ``IntegrationInterface``: the constrained forward dynamics under the WBOSC torque, integrated over one
   control period from the measured state (q⁺ = q + q̇·Δt + ½·q̈·Δt², q̇⁺ = q̇ + q̈·Δt, the velocity blended
   with the previous cycle's integrated one: drift correction), predicts where the joints will be when the
@@ -48,18 +52,33 @@ def default_gains_path() -> Path:
     return Path(str(resources.files("nao_kick.models") / "wbosc" / "servo_gains.json"))
 
 
+def blended_velocity(measured: np.ndarray, integrated: np.ndarray | None, measured_share: float) -> np.ndarray:
+    """The joint speeds [rad/s] an interface feeds forward: ``measured_share`` of the measured ones, the rest the
+    previous cycle's integrated ones (the measured alone before there are any)."""
+    if integrated is None or measured_share == 1.0:
+        return measured
+    return measured_share * measured + (1 - measured_share) * integrated
+
+
 class BlackBoxInterface:
     name = "blackbox"
 
-    def __init__(self, gains: ServoGains) -> None:
+    def __init__(self, gains: ServoGains, drift_correction: float = 1.0) -> None:
+        if not 0.0 < drift_correction <= 1.0:
+            raise ValueError(f"drift_correction must be in (0, 1], got {drift_correction}")
         self.K, self.D = np.array(gains.K), np.array(gains.D)
+        self.alpha = drift_correction
+        self._qd: np.ndarray | None = None
 
     def reset(self) -> None:
-        pass
+        self._qd = None
 
     def targets(self, q: np.ndarray, qd: np.ndarray, torque: np.ndarray, qdd: np.ndarray, dt: float) -> np.ndarray:
-        """Position targets (LoLA order) for joint angles ``q``, speeds ``qd`` and torques ``torque``."""
-        return q + (torque + self.D * qd) / self.K
+        """Position targets (LoLA order) for joint angles ``q`` [rad], speeds ``qd`` [rad/s] and torques ``torque``
+        [N·m], the WBOSC's joint accelerations ``qdd`` [rad/s²] integrated over the period ``dt`` [s]."""
+        velocity = blended_velocity(qd, self._qd, self.alpha)
+        self._qd = velocity + qdd * dt
+        return q + (torque + self.D * velocity) / self.K
 
 
 class IntegrationInterface:
@@ -75,7 +94,7 @@ class IntegrationInterface:
         self._qd = None
 
     def targets(self, q: np.ndarray, qd: np.ndarray, torque: np.ndarray, qdd: np.ndarray, dt: float) -> np.ndarray:
-        velocity = qd if self._qd is None else self.alpha * qd + (1 - self.alpha) * self._qd
+        velocity = blended_velocity(qd, self._qd, self.alpha)
         self._qd = velocity + qdd * dt
         h = self.lookahead * dt  # from the measurement to when the command acts
         qd_next = velocity + qdd * h

@@ -88,7 +88,8 @@ struct CycleConfig {
   Vec2 sole_half = Vec2::Zero();  // half the sole, less the CoP margin
   std::vector<VectorXd> cop_boxes;  // per sole: (lo_x, lo_y, hi_x, hi_y) [m] of its CoP on one foot, sole frame
                                     // (WboscConfig.support_cop_margin); empty: the CoP is free
-  // interface (interfaces.py): black box, or integration (drift correction, lookahead [cycles], pure)
+  // interface (interfaces.py): black box, or integration (lookahead [cycles], pure); both blend the speed they feed
+  // forward (drift_correction: the measured share)
   bool integration = false, pure = false;
   double drift_correction = 0.5, lookahead = 1.0;
   VectorXd K, D;  // identified servo gains (25)
@@ -495,10 +496,12 @@ class KickCycle {
   }
 
   VectorXd interface_targets(const VectorXd& q, const VectorXd& qd, const VectorXd& torque, const VectorXd& qdd) {
-    if (!c_.integration) return q + ((torque + c_.D.cwiseProduct(qd)).array() / c_.K.array()).matrix();
-    const VectorXd velocity =
-        interface_qd_ ? VectorXd(c_.drift_correction * qd + (1 - c_.drift_correction) * *interface_qd_) : qd;
+    // interfaces.blended_velocity: both interfaces feed forward the measured speed blended with the integrated one
+    const VectorXd velocity = interface_qd_ && c_.drift_correction != 1.0
+                                  ? VectorXd(c_.drift_correction * qd + (1 - c_.drift_correction) * *interface_qd_)
+                                  : qd;
     interface_qd_ = velocity + qdd * c_.dt;
+    if (!c_.integration) return q + ((torque + c_.D.cwiseProduct(velocity)).array() / c_.K.array()).matrix();
     const double h = c_.lookahead * c_.dt;
     const VectorXd qd_next = velocity + qdd * h;
     const VectorXd q_next = q + velocity * h + 0.5 * qdd * h * h;

@@ -61,6 +61,13 @@ COP_MARGIN_RANGE = (-0.05, 0.03)  # [m] WboscConfig.support_cop_margin's range: 
 # inside them (the sole is 8.8 cm wide: a box at least 2.8 cm wide)
 MAX_TORSO_LEAN = 0.5  # [rad] the most a config may ask the torso to lean before the strike
 MAX_TOUCHDOWN_WAIT = 0.5  # [s] the longest the plan waits for a late foot to touch down
+# The black-box interface's measured share of the joint speed it feeds forward (interfaces.BlackBoxInterface), per
+# timing preset; the rest is the speed the WBOSC's q̈ integrates to. At v6 the measured speed, a 36–48 ms round trip
+# late, fed forward at the servo's damping made the robots drawn an extra cycle of latency chatter on their feet and
+# fall (`nao-kick bench latency`); blended, v1's defaults on the tuning seeds 5000–5099 at v6 went from 30 % success,
+# 14 % falls to 46 % / 6 % (share 0.35; 0.5: 38 % / 3 %; 0.2: 41 % / 11 %), recalibrated. At v5 the blend fell more
+# (0.35: 46 % / 6 %, 0.5: 50 % / 5 % against the measured speed's 45 % / 0 %): there it stays 1.
+BLACKBOX_DRIFT_CORRECTION = {"v5": 1.0, "v6": 0.35}
 POSITION_JOINTS = ("LElbowYaw", "RElbowYaw", "LWristYaw", "RWristYaw", "LHand", "RHand")  # see WboscConfig
 CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
 # Each balance controller's kick timing (WboscConfig.timing None). The centroidal-momentum balance shifts the weight
@@ -129,7 +136,8 @@ class WboscConfig:
     # −0.02 / −0.03 / −0.04 m in 0 / 0.25 / 1 % of 5000–5399 (free 3.25 %), success 44–50 % throughout (free 49 %)
     contact_gains: tuple[float, float] = (100.0, 20.0)  # [1/s², 1/s] the feet on the ground held to where they
     # stand (flat, where they touched down): the support constraint's stabilization (see _contact_accelerations)
-    interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface
+    interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface (the black box's
+    # drift_correction: BLACKBOX_DRIFT_CORRECTION of the timing unless given)
     damping_compensation: float = 0.7  # the share of the identified servo damping D the interface feeds forward
     # (q_des = q + (τ + c·D·q̇)/K). With all of it the kick fell in 16 % of v1's default episodes (seeds
     # 5000–5079), with 0.85 / 0.7 / 0.5 in 6 / 3 / 4 %, success 21 / 25 / 23 / 20 % (the velocity feed-forward
@@ -217,8 +225,10 @@ class WboscKickController:
         self.balance = BALANCE_CONTROLLERS[self.config.balance]()
         identified = ServoGains.load()
         gains = ServoGains(identified.K, [self.config.damping_compensation * d for d in identified.D])
-        self.interface = (BlackBoxInterface(gains) if self.config.interface == "blackbox"
-                          else IntegrationInterface(gains, **self.config.interface_options))
+        options = self.config.interface_options
+        blend = {"drift_correction": BLACKBOX_DRIFT_CORRECTION.get(spec.timing, 1.0)}  # a timing of no preset: 1
+        self.interface = (BlackBoxInterface(gains, **{**blend, **options}) if self.config.interface == "blackbox"
+                          else IntegrationInterface(gains, **options))
         self.torso = (OrientationTask("torso", "torso", self.dyn, *self.config.torso_gains, axes=(0, 1))
                       if self.config.torso_gains is not None else None)
         self.posture = PostureTask(self.dyn, *self.config.posture_gains)
@@ -261,8 +271,7 @@ class WboscKickController:
         torso = {"torso": True, "torso_frame": self.torso.frame_id, "torso_kp": c.torso_gains[0],
                  "torso_kd": c.torso_gains[1], "torso_swing_kp": swing[0], "torso_swing_kd": swing[1],
                  "torso_lean": c.torso_lean} if self.torso is not None else {}
-        integration = {"drift_correction": i.alpha, "lookahead": i.lookahead, "pure": i.pure} if isinstance(
-            i, IntegrationInterface) else {}
+        integration = {"lookahead": i.lookahead, "pure": i.pure} if isinstance(i, IntegrationInterface) else {}
         return {"obs_time": self._time_index, "obs_joints": s["joint_position"][0], "obs_gyro": s["gyroscope"][0],
                 "obs_angles": s["torso_angles"][0], "obs_fsr": s["fsr"][0], "obs_ball_visible": self._visible_index,
                 "obs_ball": self._ball_index, "dt": self.spec.control_dt,
@@ -282,7 +291,7 @@ class WboscKickController:
                 "support_com_x": c.support_com_x, "crouch": CROUCH, "step_com_inward": STEP_COM_INWARD,
                 "sole_center_x": nao.SOLE_CENTER_X, "sole_center_y_outboard": nao.SOLE_CENTER_Y_OUTBOARD,
                 "sole_half": _SOLE_HALF, "cop_boxes": self._cop_boxes(),
-                "integration": isinstance(i, IntegrationInterface), **integration,
+                "integration": isinstance(i, IntegrationInterface), "drift_correction": i.alpha, **integration,
                 "K": i.K, "D": i.D, "home": HOME, "lower": LOWER, "upper": UPPER,
                 "stiffness_actions": 0 if self._stiffness_action is None else len(self._stiffness_action)}
 
