@@ -278,14 +278,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         out = run(kicks_per_foot=args.kicks, workers=args.workers)
         print(f"strike {out['strike_speed_mps']} m/s, seeds {out['seeds'][0]}…{out['seeds'][1]} × both feet; "
               f"{out['conditions']}")
-        print(f"{'variant':30s} falls  ball [m/s]  travel [m]  peak tilt [°]   standing (kicks that stood): "
+        print(f"{'variant':40s} falls  ball [m/s]  travel [m]  peak tilt [°]   standing (kicks that stood): "
               "sole unloaded  gyro [rad/s]")
         for row in out["rows"]:
             medians = (_number(row["ball_speed_mps_median"], "5.2f"), _number(row["ball_travel_m_median"], "5.2f"),
                        _number(row["peak_tilt_deg_median"], "5.1f"))
             standing = (_number(row["standing_unloaded_share_median"], "5.0%"),
                         _number(row["standing_gyro_rms_median"], "5.2f"))
-            print(f"{row['variant']:30s} {row['falls']:2d}/{row['kicks']:<2d}   {medians[0]}       {medians[1]}"
+            print(f"{row['variant']:40s} {row['falls']:2d}/{row['kicks']:<2d}   {medians[0]}       {medians[1]}"
                   f"        {medians[2]}                    {row['standing_kicks']:2d}      {standing[0]}         "
                   f"{standing[1]}")
     elif args.name == "push":

@@ -263,8 +263,27 @@ def test_the_black_box_feeds_forward_the_measured_speed_blended_with_the_integra
     np.testing.assert_allclose(blended.targets(q, qd1, tau, qdd1, dt), q + (tau + D * qd1) / K, rtol=1e-12)
     expected = a * qd2 + (1 - a) * (qd1 + qdd1 * dt)  # the first cycle's speed integrated over dt
     np.testing.assert_allclose(blended.targets(q, qd2, tau, qdd2, dt), q + (tau + D * expected) / K, rtol=1e-12)
+    qd3 = rng.normal(0, 1.0, n)
+    expected = a * qd3 + (1 - a) * (expected + qdd2 * dt)  # the blended speed integrated, not the measured one
+    np.testing.assert_allclose(blended.targets(q, qd3, tau, qdd1, dt), q + (tau + D * expected) / K, rtol=1e-12)
     blended.reset()  # a new episode forgets the integrated speed
     np.testing.assert_allclose(blended.targets(q, qd2, tau, qdd2, dt), q + (tau + D * qd2) / K, rtol=1e-12)
     for bad in (0.0, 1.5):
         with pytest.raises(ValueError, match="drift_correction"):
             BlackBoxInterface(gains, drift_correction=bad)
+
+
+def test_the_kick_controller_takes_the_measured_speed_share_of_its_timing_unless_told():
+    from nao_kick.controllers.wbosc_kick import BLACKBOX_MEASURED_SPEED_SHARE, WboscConfig, WboscKickController
+    from nao_kick.env.kick_env import NaoKickEnv
+    from nao_kick.robot.timing import TIMING_PRESETS, Timing
+
+    assert BLACKBOX_MEASURED_SPEED_SHARE["v5"] == 1.0 and 0.0 < BLACKBOX_MEASURED_SPEED_SHARE["v6"] < 1.0
+    v6 = TIMING_PRESETS["v6"]
+    for timing, share in (("v5", 1.0), ("v6", BLACKBOX_MEASURED_SPEED_SHARE["v6"]),
+                          (Timing("v7", v6.physics_dt, v6.control_dt, 1, 1), 1.0)):
+        spec = NaoKickEnv(timing=timing, ball_obs="oracle", randomize=False, noise="none").robot_spec
+        for options, expected in (({}, share), ({"drift_correction": 0.6}, 0.6)):  # an option given wins
+            controller = WboscKickController(spec, WboscConfig(interface_options=options, backend="python"))
+            assert controller.interface.alpha == expected
+            assert controller._cycle_settings()["drift_correction"] == expected  # what the compiled cycle gets

@@ -221,7 +221,7 @@ def test_core_estimator_follows_the_python_estimator_through_a_support_change(dy
 
 # (timing, stiffness actions, ball observation, config): every branch of the compiled cycle
 CYCLE_VARIANTS = {"cmm-blackbox": ("v5", False, "oracle", {}),
-                  "blackbox-v6-blended-speed": ("v6", False, "oracle", {}),  # BLACKBOX_DRIFT_CORRECTION["v6"] < 1
+                  "blackbox-v6-blended-speed": ("v6", False, "oracle", {}),  # BLACKBOX_MEASURED_SPEED_SHARE["v6"] < 1
                   "cp-integration-v6-stiffness": ("v6", True, "oracle", {"balance": "cp", "interface": "integration"}),
                   "foot-above-balance": ("v5", False, "oracle", {"balance_first": False, "position_joints": ()}),
                   "torso-below-kick-without-balance": ("v5", False, "oracle", {"torso_below_kick": True,
@@ -413,3 +413,25 @@ def test_the_robot_build_for_silvermont_commands_what_the_default_build_commands
     default, silvermont = np.load(tmp_path / "default.npy"), np.load(tmp_path / "silvermont.npy")
     assert default.shape == silvermont.shape and len(default) > 100
     assert np.abs(default - silvermont).max() < 1e-5  # normalized action units (≈ 1e-5 rad)
+
+
+@needs_core
+def test_both_backends_forget_the_blended_speed_at_a_new_episode():
+    """The v6 black box carries its integrated speed from cycle to cycle: a second episode on the same controllers
+    (after ``reset``) commands the same in both backends, as a first one does."""
+    env = NaoKickEnv(ball_obs="oracle", randomize=True, timing="v6", noise="nominal", max_episode_s=1.0)
+    python, mirror = (WboscKickController(env.robot_spec, WboscConfig(backend=b)) for b in ("python", "compiled"))
+    assert python.interface.alpha < 1.0
+    for seed in (6, 7):
+        obs, _ = env.reset(seed=seed, options={"task": KickTask("left", np.array((0.25, 0.06)), 0.0, 2.0)})
+        python.reset(obs)
+        mirror.reset(obs)
+        worst = 0.0
+        while True:
+            reference, action = python.act(obs), mirror.act(obs)
+            worst = max(worst, float(np.abs(action - reference).max()))
+            obs, _, terminated, truncated, _ = env.step(reference)
+            if terminated or truncated:
+                break
+        assert worst < 1e-5, seed
+    env.close()

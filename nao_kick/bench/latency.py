@@ -11,7 +11,10 @@ from the V5 (``robot/timing.py``):
   one cycle): none, and the whole 24 ms from the reading to the command;
 - the τ → position interface: the integration interface (``WboscConfig(interface="integration")``) at both timings;
 - the randomization's extra cycle of command delay (``DomainRandomization.extra_command_delay``, drawn 0 or 1 per
-  robot in every other row) held at 0 or at 1, at both timings.
+  robot in every other row) held at 0 or at 1, at both timings;
+- the black box's fed-forward speed at v6: the measured one alone (``drift_correction`` 1, as at v5) instead of
+  ``wbosc_kick.BLACKBOX_MEASURED_SPEED_SHARE``'s blend — the share is chosen by the timing's name, so the halfway
+  presets above run with their name's (12 ms without the sensor delay: v6's; 10 ms with it: v5's).
 
 Each row: the kicks that fell, the medians of the ball's speed, its travel and the torso's peak tilt, and how the
 robot stands once the kick is over, over the kicks that did not fall (from the plan's end to the episode's): the
@@ -63,6 +66,8 @@ VARIANTS: dict[str, tuple[Timing, dict, DomainRandomization | None]] = {
     "v5, extra delay +1 cycle": (V5, {}, _held(1)),
     "v6, extra delay 0": (V6, {}, _held(0)),
     "v6, extra delay +1 cycle": (V6, {}, _held(1)),
+    "v6, measured speed": (V6, {"interface_options": {"drift_correction": 1.0}}, None),
+    "v6, extra delay +1 cycle, measured speed": (V6, {"interface_options": {"drift_correction": 1.0}}, _held(1)),
 }
 
 Job = tuple[str, str, int, float]  # variant, foot, seed, strike speed [m/s]

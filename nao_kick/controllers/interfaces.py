@@ -2,10 +2,13 @@
 
 - ``BlackBoxInterface``: the servo is taken as a P(D) loop τ = K(q_des − q) − D·q̇, so
   q_des = q + (τ + D·q̇)/K. K and D per joint come from ``identify_servo_gains``, not from constants. The
-  q̇ fed forward may be the measured one blended with the one the WBOSC's q̈ integrates to, as the integration
-  interface's velocity (``drift_correction``: the measured share, 1 by default): the measured speed, a round trip
-  late, fed forward at the servo's D made the V6 robot with an extra cycle of latency chatter on its feet
-  (``nao-kick bench latency``; the kick controller's share per timing: ``wbosc_kick.BLACKBOX_DRIFT_CORRECTION``).
+  q̇ fed forward may be the measured one blended with the previous cycle's, advanced by the WBOSC's q̈, as the
+  integration interface's velocity: v_k = α·q̇_k + (1 − α)·(v_{k−1} + q̈_{k−1}·Δt), α = ``drift_correction`` (the
+  measured share, 1 by default) — a complementary filter: the measured speed low-passed, the model's acceleration
+  passed. The measured speed, a round trip late, fed forward at the servo's D made the V6 robot with an extra cycle
+  of latency chatter on its feet (``nao-kick bench latency``; the kick controller's share per timing:
+  ``wbosc_kick.BLACKBOX_MEASURED_SPEED_SHARE``). After a solve that fails the interface is not called: the next
+  blend starts from the last integrated speed (both backends).
 - ``IntegrationInterface``: the constrained forward dynamics under the WBOSC torque, integrated over one
   control period from the measured state (q⁺ = q + q̇·Δt + ½·q̈·Δt², q̇⁺ = q̇ + q̈·Δt, the velocity blended
   with the previous cycle's integrated one: drift correction), predicts where the joints will be when the

@@ -91,7 +91,7 @@ struct CycleConfig {
   // interface (interfaces.py): black box, or integration (lookahead [cycles], pure); both blend the speed they feed
   // forward (drift_correction: the measured share)
   bool integration = false, pure = false;
-  double drift_correction = 0.5, lookahead = 1.0;
+  double drift_correction = 1.0, lookahead = 1.0;  // (the Python side always sets drift_correction)
   VectorXd K, D;  // identified servo gains (25)
   // action (action.py)
   VectorXd home, lower, upper;

@@ -66,8 +66,10 @@ MAX_TOUCHDOWN_WAIT = 0.5  # [s] the longest the plan waits for a late foot to to
 # late, fed forward at the servo's damping made the robots drawn an extra cycle of latency chatter on their feet and
 # fall (`nao-kick bench latency`); blended, v1's defaults on the tuning seeds 5000–5099 at v6 went from 30 % success,
 # 14 % falls to 46 % / 6 % (share 0.35; 0.5: 38 % / 3 %; 0.2: 41 % / 11 %), recalibrated. At v5 the blend fell more
-# (0.35: 46 % / 6 %, 0.5: 50 % / 5 % against the measured speed's 45 % / 0 %): there it stays 1.
-BLACKBOX_DRIFT_CORRECTION = {"v5": 1.0, "v6": 0.35}
+# (0.35: 46 % / 6 %, 0.5: 50 % / 5 % against the measured speed's 45 % / 0 %): there it stays 1. (0.35 for the most
+# success; tuned with wbosc-cmm, applied to wbosc-cp too.) Keyed by the timing's name, as the kick calibrations are: a
+# Timing of another name feeds forward the measured speed.
+BLACKBOX_MEASURED_SPEED_SHARE = {"v5": 1.0, "v6": 0.35}
 POSITION_JOINTS = ("LElbowYaw", "RElbowYaw", "LWristYaw", "RWristYaw", "LHand", "RHand")  # see WboscConfig
 CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
 # Each balance controller's kick timing (WboscConfig.timing None). The centroidal-momentum balance shifts the weight
@@ -137,7 +139,7 @@ class WboscConfig:
     contact_gains: tuple[float, float] = (100.0, 20.0)  # [1/s², 1/s] the feet on the ground held to where they
     # stand (flat, where they touched down): the support constraint's stabilization (see _contact_accelerations)
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface (the black box's
-    # drift_correction: BLACKBOX_DRIFT_CORRECTION of the timing unless given)
+    # drift_correction: BLACKBOX_MEASURED_SPEED_SHARE of the timing unless given)
     damping_compensation: float = 0.7  # the share of the identified servo damping D the interface feeds forward
     # (q_des = q + (τ + c·D·q̇)/K). With all of it the kick fell in 16 % of v1's default episodes (seeds
     # 5000–5079), with 0.85 / 0.7 / 0.5 in 6 / 3 / 4 %, success 21 / 25 / 23 / 20 % (the velocity feed-forward
@@ -226,7 +228,7 @@ class WboscKickController:
         identified = ServoGains.load()
         gains = ServoGains(identified.K, [self.config.damping_compensation * d for d in identified.D])
         options = self.config.interface_options
-        blend = {"drift_correction": BLACKBOX_DRIFT_CORRECTION.get(spec.timing, 1.0)}  # a timing of no preset: 1
+        blend = {"drift_correction": BLACKBOX_MEASURED_SPEED_SHARE.get(spec.timing, 1.0)}  # a timing of no preset: 1
         self.interface = (BlackBoxInterface(gains, **{**blend, **options}) if self.config.interface == "blackbox"
                           else IntegrationInterface(gains, **options))
         self.torso = (OrientationTask("torso", "torso", self.dyn, *self.config.torso_gains, axes=(0, 1))
