@@ -62,13 +62,13 @@ COP_MARGIN_RANGE = (-0.05, 0.03)  # [m] WboscConfig.support_cop_margin's range: 
 MAX_TORSO_LEAN = 0.5  # [rad] the most a config may ask the torso to lean before the strike
 MAX_TOUCHDOWN_WAIT = 0.5  # [s] the longest the plan waits for a late foot to touch down
 # The black-box interface's measured share of the joint speed it feeds forward (interfaces.BlackBoxInterface), per
-# timing preset; the rest is the speed the WBOSC's q̈ integrates to. At v6 the measured speed, a 36–48 ms round trip
-# late, fed forward at the servo's damping made the robots drawn an extra cycle of latency chatter on their feet and
-# fall (`nao-kick bench latency`); blended, v1's defaults on the tuning seeds 5000–5099 at v6 went from 30 % success,
-# 14 % falls to 46 % / 6 % (share 0.35; 0.5: 38 % / 3 %; 0.2: 41 % / 11 %), recalibrated. At v5 the blend fell more
-# (0.35: 46 % / 6 %, 0.5: 50 % / 5 % against the measured speed's 45 % / 0 %): there it stays 1. (0.35 for the most
-# success; tuned with wbosc-cmm, applied to wbosc-cp too.) Keyed by the timing's name, as the kick calibrations are: a
-# Timing of another name feeds forward the measured speed.
+# timing preset; the rest is the previous cycle's fed-forward speed advanced by the WBOSC's q̈. At v6 the measured
+# speed, a 36–48 ms round trip late, fed forward at the servo's damping made the robots drawn an extra cycle of
+# latency chatter on their feet and fall (`nao-kick bench latency`); blended, v1's defaults on the tuning seeds
+# 5000–5099 at v6 went from 30 % success, 14 % falls to 46 % / 6 % (share 0.35; 0.5: 38 % / 3 %; 0.2: 41 % / 11 %),
+# recalibrated. At v5 the blend fell more (0.35: 46 % / 6 %, 0.5: 50 % / 5 % against the measured speed's 45 % / 0 %):
+# there it stays 1. (0.35 for the most success; tuned with wbosc-cmm, applied to wbosc-cp too.) Keyed by the timing's
+# name, as the kick calibrations are: a Timing of another name feeds forward the measured speed.
 BLACKBOX_MEASURED_SPEED_SHARE = {"v5": 1.0, "v6": 0.35}
 POSITION_JOINTS = ("LElbowYaw", "RElbowYaw", "LWristYaw", "RWristYaw", "LHand", "RHand")  # see WboscConfig
 CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
