@@ -1,9 +1,10 @@
 """The robot bundle: ONNX and numpy equal the SB3 policy on recorded observations; the contract; a bundle with a
-missing or changed file is refused."""
+missing or changed file is refused; a policy whose base WBOSC changed is not exported."""
 
 from __future__ import annotations
 
 import json
+import shutil
 
 import gymnasium as gym
 import numpy as np
@@ -16,10 +17,11 @@ pytest.importorskip("onnx")
 pytest.importorskip("onnxruntime")
 
 from nao_kick.controllers.residual import ResidualConfig  # noqa: E402
+from nao_kick.controllers.wbosc_kick import WboscConfig, base_fingerprint  # noqa: E402
 from nao_kick.deploy.bundle import CONTRACT_FILE, NUMPY_FILE, ONNX_FILE, load_bundle  # noqa: E402
 from nao_kick.deploy.export import OPSET, export_bundle  # noqa: E402
 from nao_kick.robot.lola import LOLA_JOINTS  # noqa: E402
-from nao_kick.training.policy_dir import LoadedPolicy, save_policy  # noqa: E402
+from nao_kick.training.policy_dir import POLICY_FILE, LoadedPolicy, read_card, save_policy  # noqa: E402
 
 CONDITIONS = {"ball_obs": "oracle", "randomize": True, "noise": "nominal"}
 RESIDUAL = ResidualConfig(history=2)
@@ -76,14 +78,15 @@ def test_onnx_and_numpy_equal_the_sb3_policy_on_recorded_observations(exported):
 def test_the_bundle_is_float32_opset_17_and_its_contract_says_what_to_feed(exported):
     import onnx
 
-    _, bundle_dir, observations, _ = exported
+    policy_dir, bundle_dir, observations, _ = exported
     graph = onnx.load(str(bundle_dir / ONNX_FILE))
     assert max(o.version for o in graph.opset_import if o.domain in ("", "ai.onnx")) <= OPSET
     assert graph.graph.input[0].type.tensor_type.elem_type == onnx.TensorProto.FLOAT
     contract = json.loads((bundle_dir / CONTRACT_FILE).read_text())
     assert contract["lola_joints"] == list(LOLA_JOINTS) and contract["observation"]["size"] == observations.shape[1]
     assert contract["observation"]["history"] == 2 and contract["timing"]["name"] == "v5"
-    assert set(contract["hashes"]) == {"robot_model_urdf", "servo_gains", "kick_calibration", "policy_folder"}
+    assert set(contract["hashes"]) == {"robot_model_urdf", "policy_folder"}
+    assert contract["base"] == read_card(policy_dir)["base"] == base_fingerprint(WboscConfig(), "v5")
     assert contract["action"]["residual_scale_rad"] == ResidualConfig().scale_rad
 
 
@@ -103,3 +106,12 @@ def test_a_bundle_with_a_missing_or_changed_file_is_refused(exported, tmp_path):
     (copy / CONTRACT_FILE).unlink()
     with pytest.raises(ValueError, match="not a bundle"):
         load_bundle(copy)
+
+
+def test_a_policy_trained_on_another_base_is_not_exported(exported, tmp_path):
+    policy_dir = shutil.copytree(exported[0], tmp_path / "policy")
+    card = read_card(policy_dir)
+    card["base"]["config"]["kick_gains"] = [500.0, 40.0]
+    (policy_dir / POLICY_FILE).write_text(json.dumps(card))
+    with pytest.raises(ValueError, match=r"another base WBOSC.*config.kick_gains: \[500.0, 40.0\] → \[400.0, 40.0\]"):
+        export_bundle(policy_dir, tmp_path / "bundle")

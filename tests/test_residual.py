@@ -121,6 +121,12 @@ def test_a_policy_folder_is_checked_and_run_as_a_leaderboard_entry(untrained, tm
     (other / POLICY_FILE).write_text(json.dumps({**card, "timing": "v6"}))
     with pytest.raises(ValueError, match="trained at timing 'v6'"):
         entry_factory(policy_entry(other))(NaoKickEnv(**CONDITIONS).robot_spec)
+    changed = shutil.copytree(other, tmp_path / "changed")  # another folder: load_policy caches per folder
+    base = json.loads(json.dumps(card["base"]))
+    base["config"]["damping_compensation"] = 0.5  # trained on a base whose defaults have changed since
+    (changed / POLICY_FILE).write_text(json.dumps({**card, "base": base}))
+    with pytest.raises(ValueError, match=r"another base WBOSC.*config.damping_compensation: 0.5 → 0.7"):
+        entry_factory(policy_entry(changed))(NaoKickEnv(**CONDITIONS).robot_spec)
 
     untrained = shutil.copytree(untrained, tmp_path / "copy")  # the fixture's folder stays as it is
     proto = Protocol("one", 1, (Condition("oracle, nominal robot", ball_obs="oracle", noise="none", randomize=0.0),),

@@ -120,6 +120,22 @@ def test_a_bundle_for_another_robot_model_is_refused(bundle, tmp_path):
         KickRuntime(copy)
 
 
+def test_a_bundle_for_another_base_wbosc_is_refused(bundle, tmp_path):
+    from nao_kick.controllers.wbosc_kick import BLACKBOX_MEASURED_SPEED_SHARE
+
+    copy = shutil.copytree(bundle[0], tmp_path / "other")
+    contract = json.loads((copy / "contract.json").read_text())
+    contract["base"]["interface"]["drift_correction"] = 1.0  # exported before the v6 share was 0.35
+    (copy / "contract.json").write_text(json.dumps(contract))
+    share = BLACKBOX_MEASURED_SPEED_SHARE["v6"]
+    with pytest.raises(ValueError, match=rf"another base WBOSC.*interface.drift_correction: 1.0 → {share}"):
+        KickRuntime(copy)
+    contract["format_version"] = 1  # a bundle of the contract without a base
+    (copy / "contract.json").write_text(json.dumps(contract))
+    with pytest.raises(ValueError, match="version 1; this runtime reads 'nao-kick-bundle' version 2"):
+        KickRuntime(copy)
+
+
 _numbers = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=32), st.integers(-10**6, 10**6),
                      st.booleans(), st.text(max_size=3), st.none())
 _arrays = st.lists(_numbers, min_size=0, max_size=30)

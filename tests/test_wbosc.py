@@ -287,3 +287,37 @@ def test_the_kick_controller_takes_the_measured_speed_share_of_its_timing_unless
             controller = WboscKickController(spec, WboscConfig(interface_options=options, backend="python"))
             assert controller.interface.alpha == expected
             assert controller._cycle_settings()["drift_correction"] == expected  # what the compiled cycle gets
+            assert controller.fingerprint["interface"]["drift_correction"] == expected
+
+
+def test_the_base_fingerprint_records_what_the_controller_computes_from(tmp_path):
+    import hashlib
+    import json
+
+    from nao_kick.controllers.kick_calibration import default_calibration_path
+    from nao_kick.controllers.wbosc_kick import (
+        BLACKBOX_MEASURED_SPEED_SHARE,
+        WboscConfig,
+        base_fingerprint,
+        fingerprint_differences,
+        interface_arguments,
+    )
+
+    v5, v6 = base_fingerprint(WboscConfig(), "v5"), base_fingerprint(WboscConfig(), "v6")
+    assert json.loads(json.dumps(v6)) == v6  # JSON-valued: a card or contract holds it as it is
+    assert fingerprint_differences(v5, base_fingerprint(WboscConfig(), "v5")) == []
+    sha = hashlib.sha256(default_calibration_path("cmm", "v6").read_bytes()).hexdigest()
+    assert v6["kick_calibration_sha256"] == sha != v5["kick_calibration_sha256"]  # each timing's own calibration
+    assert fingerprint_differences(v5, v6) == [
+        f"interface.drift_correction: 1.0 → {BLACKBOX_MEASURED_SPEED_SHARE['v6']!r}",
+        f"kick_calibration_sha256: {v5['kick_calibration_sha256']!r} → {sha!r}", "timing: 'v5' → 'v6'"]
+    changed = tmp_path / "calibration.json"  # one byte of the calibration changed
+    changed.write_bytes(default_calibration_path("cmm").read_bytes() + b"\n")
+    lines = fingerprint_differences(v5, base_fingerprint(WboscConfig(calibration_path=str(changed)), "v5"))
+    assert [line.split(":")[0] for line in lines] == ["config.calibration_path", "kick_calibration_sha256"]
+    assert base_fingerprint(WboscConfig(strike_speed=1.0, aim_correction=False), "v5")[
+        "kick_calibration_sha256"] is None  # a config that loads no calibration
+    integration = interface_arguments(WboscConfig(interface="integration", interface_options={"pure": True}), "v6")
+    assert integration == {"drift_correction": 0.5, "lookahead_cycles": 1.0, "pure": True}  # its defaults, resolved
+    with pytest.raises(ValueError, match=r"\['gain'\] are not arguments of the blackbox interface"):
+        interface_arguments(WboscConfig(interface_options={"gain": 2.0}), "v5")

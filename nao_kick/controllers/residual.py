@@ -41,6 +41,10 @@ class ResidualConfig:
         if not self.scale_rad > 0 or self.history < 1:
             raise ValueError(f"scale_rad must be > 0 and history ≥ 1, got {self.scale_rad!r}, {self.history!r}")
 
+    def wbosc_config(self) -> WboscConfig:
+        """The configuration of the WBOSC the residual acts on."""
+        return WboscConfig(balance=self.base)
+
 
 def frame_size(spec: RobotSpec) -> int:
     """The size of one residual observation frame: the robot's observation, q_base (25) and the plan features."""
@@ -57,7 +61,7 @@ class ResidualKick:
         if spec.control_stiffness:
             raise ValueError("the residual acts on joint targets only: build the env without control_stiffness")
         self.spec, self.config, self.policy = spec, config or ResidualConfig(), policy
-        self.base = WboscKickController(spec, WboscConfig(balance=self.config.base), planner)
+        self.base = WboscKickController(spec, self.config.wbosc_config(), planner)
         self.observation_size = frame_size(spec) * self.config.history
         self._time_index = spec.observation_layout["time"][0]
         self._frames: deque[np.ndarray] = deque(maxlen=self.config.history)

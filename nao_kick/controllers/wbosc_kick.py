@@ -18,15 +18,20 @@ references, gaze, balance, tasks, solve, interface, action) in C++ (``kick_cycle
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import inspect
+import json
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from nao_kick.controllers import compiled
 from nao_kick.controllers.balance import BALANCE_CONTROLLERS, CapturePointBalance
-from nao_kick.controllers.interfaces import BlackBoxInterface, IntegrationInterface, ServoGains
+from nao_kick.controllers.interfaces import BlackBoxInterface, IntegrationInterface, ServoGains, default_gains_path
 from nao_kick.controllers.kick_calibration import KickCalibration, default_calibration_path
 from nao_kick.controllers.kick_planner import REPLAN_DISTANCE, KickPlan, KickTiming, smoothstep
 from nao_kick.controllers.kick_search import (
@@ -194,6 +199,61 @@ class WboscConfig:
                              f"{sole_front - SUPPORT_MARGIN:.3f} m), got {self.support_com_x}")
 
 
+INTERFACES = {"blackbox": BlackBoxInterface, "integration": IntegrationInterface}  # WboscConfig.interface
+
+
+def interface_arguments(config: WboscConfig, timing: str) -> dict:
+    """The τ → position interface's keyword arguments at the timing preset named ``timing``, every one resolved:
+    its defaults, the black box's ``BLACKBOX_MEASURED_SPEED_SHARE`` of the timing (1 for a timing of no preset),
+    then ``config.interface_options``."""
+    parameters = list(inspect.signature(INTERFACES[config.interface]).parameters.values())[1:]  # after the gains
+    arguments = {p.name: p.default for p in parameters}
+    if config.interface == "blackbox":
+        arguments["drift_correction"] = BLACKBOX_MEASURED_SPEED_SHARE.get(timing, 1.0)
+    unknown = sorted(set(config.interface_options) - set(arguments))
+    if unknown:
+        raise ValueError(f"interface_options: {unknown} are not arguments of the {config.interface} interface "
+                         f"({sorted(arguments)})")
+    return {**arguments, **config.interface_options}
+
+
+def calibration_path(config: WboscConfig, timing: str) -> Path | None:
+    """The kick calibration the controller loads at the timing preset ``timing``: ``config.calibration_path``, else
+    the shipped one of its balance controller and timing, else the 100 Hz one; None where the config needs none (a
+    fixed strike speed, no aim correction)."""
+    if config.strike_speed is not None and not config.aim_correction:
+        return None
+    if config.calibration_path is not None:
+        return Path(config.calibration_path)
+    own = default_calibration_path(config.balance, timing)
+    return own if own.exists() else default_calibration_path(config.balance)
+
+
+def base_fingerprint(config: WboscConfig, timing: str) -> dict:
+    """What the WBOSC kick computes from besides its code, JSON-valued: the configuration, the interface's arguments
+    at the timing preset ``timing`` (``interface_arguments``), and the SHA-256 of the servo identification and the
+    kick calibration it loads. A residual holds only on the base it was trained on: policy cards and robot bundles
+    record this, and what runs them compares it (``fingerprint_differences``)."""
+    path = calibration_path(config, timing)
+    fingerprint = {"config": dataclasses.asdict(config), "timing": timing,
+                   "interface": {"kind": config.interface, **interface_arguments(config, timing)},
+                   "servo_gains_sha256": hashlib.sha256(default_gains_path().read_bytes()).hexdigest(),
+                   "kick_calibration_sha256": None if path is None else hashlib.sha256(path.read_bytes()).hexdigest()}
+    return json.loads(json.dumps(fingerprint, default=str))
+
+
+def fingerprint_differences(recorded: dict, current: dict, prefix: str = "") -> list[str]:
+    """The entries in which two ``base_fingerprint``s differ, one line each (``key.path: recorded → current``)."""
+    lines = []
+    for key in sorted(set(recorded) | set(current), key=str):
+        a, b, name = recorded.get(key), current.get(key), f"{prefix}{key}"
+        if isinstance(a, dict) and isinstance(b, dict):
+            lines += fingerprint_differences(a, b, f"{name}.")
+        elif a != b:
+            lines.append(f"{name}: {a!r} → {b!r}")
+    return lines
+
+
 _SOLE_HALF = np.array(nao.SOLE_SIZE) / 2 - SUPPORT_MARGIN  # [m] half the sole, less the CoP margin
 
 
@@ -227,10 +287,7 @@ class WboscKickController:
         self.balance = BALANCE_CONTROLLERS[self.config.balance]()
         identified = ServoGains.load()
         gains = ServoGains(identified.K, [self.config.damping_compensation * d for d in identified.D])
-        options = self.config.interface_options
-        blend = {"drift_correction": BLACKBOX_MEASURED_SPEED_SHARE.get(spec.timing, 1.0)}  # a timing of no preset: 1
-        self.interface = (BlackBoxInterface(gains, **{**blend, **options}) if self.config.interface == "blackbox"
-                          else IntegrationInterface(gains, **options))
+        self.interface = INTERFACES[self.config.interface](gains, **interface_arguments(self.config, spec.timing))
         self.torso = (OrientationTask("torso", "torso", self.dyn, *self.config.torso_gains, axes=(0, 1))
                       if self.config.torso_gains is not None else None)
         self.posture = PostureTask(self.dyn, *self.config.posture_gains)
@@ -249,10 +306,9 @@ class WboscKickController:
         self._time_index = self._slices["time"].start
         self._visible_index = self._slices["ball_visible"].start
         self._ball_index = self._slices["ball_position"].start
-        needs_calibration = self.config.strike_speed is None or self.config.aim_correction
-        own = default_calibration_path(self.config.balance, spec.timing)  # else the 100 Hz one
-        path = self.config.calibration_path or (own if own.exists() else default_calibration_path(self.config.balance))
-        self.calibration = KickCalibration.load(path) if needs_calibration else None
+        path = calibration_path(self.config, spec.timing)
+        self.calibration = KickCalibration.load(path) if path is not None else None
+        self.fingerprint = base_fingerprint(self.config, spec.timing)
         self.search = KickSearch(self.config, self.calibration)
         self.planner = planner if planner is not None else InlinePlanner()
         self.planner.start(self.search)

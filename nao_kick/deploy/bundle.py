@@ -17,7 +17,7 @@ import numpy as np
 
 CONTRACT_FILE = "contract.json"
 CONTRACT_FORMAT = "nao-kick-bundle"
-CONTRACT_VERSION = 1
+CONTRACT_VERSION = 2  # 2: the base WBOSC's fingerprint ("base") replaces its configuration and hashes
 ONNX_FILE = "residual.onnx"
 NUMPY_FILE = "residual.npz"
 

@@ -8,8 +8,10 @@ The bundle holds
   ONNX Runtime);
 - ``contract.json``: what the runtime must feed and expects (``nao_kick.deploy.bundle``): the observation layout
   and units, the residual frame (history, plan features), LoLA's joint order, the timing (rate, delays), the
-  residual and WBOSC configuration, and the SHA-256 of every bundle file, the robot model, the servo gains, the
-  kick calibration and the policy folder, with the versions that exported it.
+  residual configuration, the base WBOSC's fingerprint (``wbosc_kick.base_fingerprint``: its configuration, the
+  interface's arguments, the SHA-256 of the servo identification and the kick calibration; the runtime refuses a
+  bundle whose base its code does not build), and the SHA-256 of every bundle file, the robot model and the
+  policy folder, with the versions that exported it.
 """
 
 from __future__ import annotations
@@ -23,10 +25,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from nao_kick.controllers.interfaces import default_gains_path
-from nao_kick.controllers.kick_calibration import default_calibration_path
 from nao_kick.controllers.residual import frame_size
-from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, WboscConfig
+from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, base_fingerprint, fingerprint_differences
 from nao_kick.deploy.bundle import CONTRACT_FILE, CONTRACT_FORMAT, CONTRACT_VERSION, NUMPY_FILE, ONNX_FILE
 from nao_kick.eval.provenance import git_commit, package_versions
 from nao_kick.robot.lola import LOLA_JOINTS
@@ -114,9 +114,10 @@ def export_bundle(policy_dir: Path | str, out_dir: Path | str) -> Path:
     env = NaoKickEnv(timing=card["timing"], ball_obs="oracle", randomize=False)
     spec = env.robot_spec
     env.close()
-    wbosc = WboscConfig(balance=residual.base)
-    calibration = default_calibration_path(residual.base, card["timing"])
-    calibration = calibration if calibration.exists() else default_calibration_path(residual.base)
+    changed = fingerprint_differences(card["base"], base_fingerprint(residual.wbosc_config(), card["timing"]))
+    if changed:
+        raise ValueError(f"{policy_dir} was trained on another base WBOSC than this code builds (retrain it, or "
+                         f"export it with the code it was trained with): " + "; ".join(changed))
     contract = {
         "format": CONTRACT_FORMAT, "format_version": CONTRACT_VERSION, "policy": card["name"],
         "observation": {"size": size, "history": residual.history, "frame_size": frame_size(spec),
@@ -135,9 +136,8 @@ def export_bundle(policy_dir: Path | str, out_dir: Path | str) -> Path:
         "lola_joints": list(LOLA_JOINTS),
         "timing": dataclasses.asdict(timing),
         "residual": dataclasses.asdict(residual),
-        "wbosc": json.loads(json.dumps(dataclasses.asdict(wbosc), default=str)),
-        "hashes": {"robot_model_urdf": spec.model_sha256, "servo_gains": file_sha256(default_gains_path()),
-                   "kick_calibration": file_sha256(calibration), "policy_folder": policy_sha256(policy_dir)},
+        "base": card["base"],
+        "hashes": {"robot_model_urdf": spec.model_sha256, "policy_folder": policy_sha256(policy_dir)},
         "files": {name: file_sha256(out / name) for name in (ONNX_FILE, NUMPY_FILE)},
         "exported_by": {**git_commit(), "versions": package_versions()},
     }

@@ -36,7 +36,7 @@ import numpy as np
 
 from nao_kick.controllers.planning import ProcessPlanner
 from nao_kick.controllers.residual import ResidualConfig, ResidualKick, frame_size
-from nao_kick.controllers.wbosc_kick import PLAN_FEATURES
+from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, fingerprint_differences
 from nao_kick.deploy.bundle import Bundle, load_bundle
 from nao_kick.deploy.lola import RECEIVE_BYTES, SOCKET_PATH, MalformedPacketError, decode, pack_command, parse_sensors
 from nao_kick.deploy.perception import PerceptionInput
@@ -111,6 +111,11 @@ class KickRuntime:
         except BaseException:
             self.planner.close()
             raise
+        changed = fingerprint_differences(contract["base"], self.kick.base.fingerprint)
+        if changed:
+            self.planner.close()
+            raise ValueError(f"bundle {self.bundle.path} was exported for another base WBOSC than this code builds "
+                             f"(export it again from a policy trained with this code): " + "; ".join(changed))
         self.dt = self.spec.control_dt
         self.ramp_s = float(ramp_s)
         self.budget_s = budget_s if budget_s is not None else 0.5 * self.dt

@@ -1,9 +1,11 @@
 """A policy folder: what ``nao-kick eval --policy DIR`` and ``nao-kick leaderboard --policy DIR`` run.
 
 ``DIR/policy.json`` (``POLICY_FILE``) says what the folder holds: the format and its version, the policy's name,
-the SB3 algorithm, the ``ResidualConfig`` (base WBOSC, scale, history), the timing it was trained at and the
-observation size; ``DIR/model.zip`` is the SB3 model; ``DIR/normalization.npz`` the observation statistics of
-VecNormalize (mean, var, epsilon, clip) when it was used — plain arrays, so a robot can apply them without SB3.
+the SB3 algorithm, the ``ResidualConfig`` (base WBOSC, scale, history), the timing it was trained at, the base
+WBOSC's fingerprint (``wbosc_kick.base_fingerprint``: its configuration, interface, servo identification and kick
+calibration; a policy whose base changed since is refused) and the observation size; ``DIR/model.zip`` is the
+SB3 model; ``DIR/normalization.npz`` the observation statistics of VecNormalize (mean, var, epsilon, clip) when it
+was used — plain arrays, so a robot can apply them without SB3.
 ``sha256(DIR)`` hashes the three files (evaluation records and leaderboard runs carry it).
 """
 
@@ -21,6 +23,7 @@ import numpy as np
 
 from nao_kick.controllers.planning import Planner
 from nao_kick.controllers.residual import ResidualConfig, ResidualKick
+from nao_kick.controllers.wbosc_kick import base_fingerprint, fingerprint_differences
 from nao_kick.robot.spec import RobotSpec
 
 POLICY_FILE = "policy.json"
@@ -29,7 +32,7 @@ NORMALIZATION_FILE = "normalization.npz"
 POLICIES_DIR = Path(str(resources.files("nao_kick.models") / "policies"))  # the released policies' folders
 RELEASED_POLICIES = {"v5": "wbosc-residual-v1", "v6": "wbosc-residual-v1-v6"}  # per timing preset, in POLICIES_DIR
 FORMAT = "nao-kick-policy"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: the card records the base WBOSC's fingerprint ("base")
 ALGOS = ("PPO", "SAC")
 
 
@@ -47,7 +50,7 @@ def save_policy(out_dir: Path | str, model: Any, name: str, residual: ResidualCo
         np.savez(out / NORMALIZATION_FILE, mean=rms.mean, var=rms.var, epsilon=normalization.epsilon,
                  clip=normalization.clip_obs)
     card = {"format": FORMAT, "format_version": FORMAT_VERSION, "name": name, "algo": algo,
-            "residual": asdict(residual), "timing": timing,
+            "residual": asdict(residual), "timing": timing, "base": base_fingerprint(residual.wbosc_config(), timing),
             "observation_size": int(model.observation_space.shape[0]), "normalization": normalization is not None,
             "info": info or {}}
     (out / POLICY_FILE).write_text(json.dumps(card, indent=2) + "\n")
@@ -150,4 +153,8 @@ def policy_controller(policy_dir: Path | str, spec: RobotSpec, planner: Planner 
     if spec.timing != policy.card["timing"]:
         raise ValueError(f"{policy_dir} was trained at timing {policy.card['timing']!r}, the env runs "
                          f"{spec.timing!r}")
+    changed = fingerprint_differences(policy.card["base"], kick.base.fingerprint)
+    if changed:
+        raise ValueError(f"{policy_dir} was trained on another base WBOSC than this code builds (retrain it, or run "
+                         f"the code it was trained with): " + "; ".join(changed))
     return kick
