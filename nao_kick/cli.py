@@ -265,13 +265,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         from nao_kick.bench.kick_range import run
 
         out = run(timing=args.timing)
-        print("strike  offset   foot   ball  ball/foot  peak |q̇|/ω₀ hip knee ankle  saturated  travel  fell")
+        print("strike  offset   foot   ball  ball/foot  peak |q̇|/ω₀ hip knee ankle  saturated  travel  rolling  "
+              "roll/peak  fell")
         for row in out["rows"]:
             share = row["peak_joint_speed_share"].values()
             print(f"{row['strike_speed_mps']:4.1f}   {row['ball_offset_m']:+.2f}  {row['foot_speed_mps']:5.2f}  "
                   f"{row['ball_speed_mps']:5.2f}   {row['ball_to_foot']:5.2f}      "
                   + "  ".join(f"{s:4.2f}" for s in share)
-                  + f"       {row['saturated_share']:5.0%}    {row['ball_travel_m']:5.2f}  {row['fell']}")
+                  + f"       {row['saturated_share']:5.0%}    {row['ball_travel_m']:5.2f}   "
+                  f"{row['rolling_speed_mps']:5.2f}     {_number(row['roll_to_peak'], '5.2f')}  {row['fell']}")
+        print(f"the ball rolls at {_number(out['roll_to_peak_median'], '.2f')} × its peak speed (median); the SPL "
+              "targets ask for peak ball speeds of " + ", ".join(
+                  f"{_number(n['peak_speed_mps'], '.2f')} m/s ({n['distance_m']} m)"
+                  for n in out["needed_peak_speed_mps"].values()))
     elif args.name == "latency":
         from nao_kick.bench.latency import run
 

@@ -71,6 +71,26 @@ def test_ball_rolled_at_two_metres_per_second_decelerates_like_carpet():
     assert decel == pytest.approx(ROLLING_DECELERATION, rel=0.15), "ball.ROLLING_DECELERATION disagrees with the sim"
 
 
+def test_a_ball_struck_without_spin_slides_and_then_rolls_at_five_sevenths_of_its_speed():
+    """A kick at the ball's centre height gives it speed but no spin: it slides until friction has spun it up to
+    rolling, keeping 5/7 of its speed (a solid sphere, I = 2/5·m·r²; a hollow one would keep 3/5). This bounds
+    the range: the rest distance follows from the rolling speed, not the speed off the foot."""
+    sim = NaoSim(TIMING_PRESETS["v5"])
+    sim.reset()
+    sim.place_ball(sim.torso_position()[:2] + np.array((1.0, 0.0)), np.array((2.5, 0.0)))
+    sim.data.qvel[sim._ball_qvel][3:] = 0.0  # no spin
+    speeds, times = [], []
+    for _ in range(100):
+        sim.step(sim.data.ctrl.copy(), np.ones(25))
+        speeds.append(np.linalg.norm(sim.ball_velocity()[:2]))
+        times.append(sim.time - 0.01)
+    speeds, times = np.array(speeds), np.array(times) - times[0]
+    rolling = times > 0.3
+    slope, at_launch = np.polyfit(times[rolling], speeds[rolling], 1)  # the rolling line, back to the launch
+    assert -slope == pytest.approx(ROLLING_DECELERATION, rel=0.15)
+    assert 0.69 <= at_launch / 2.5 <= 0.76, f"rolls at {at_launch / 2.5:.3f} of its launch speed (5/7 = 0.714)"
+
+
 @pytest.mark.parametrize("drop_height", [0.1, 0.3])
 def test_ball_dropped_on_the_carpet_rebounds_with_the_foam_restitution(drop_height):
     """Coefficient of restitution 0.4–0.5 (mjcf.BALL_DAMPING_RATIO; lower at slower impacts, as a foam ball's).

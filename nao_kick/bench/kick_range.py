@@ -11,7 +11,13 @@ none, the oracle ball, not randomized: the limits even there). Each kick records
 - the kick leg's pitch joints (hip, knee, ankle) during the swing and strike: the peak joint speed as a share of
   the motor's no-load speed ω₀, and the share of those cycles in which a joint's torque sat on the torque–speed
   envelope (``servo.torque_envelope``, within 2 %, at the cycle's last physics step);
-- the rest distance (simulated to the end) and whether the robot fell.
+- the rest distance (simulated to the end), the rolling speed it implies (``ball.speed_for_distance``: the
+  carpet's rolling deceleration) and its share of the ball's peak speed: a ball struck at its centre's height
+  leaves without spin and slides, friction spinning it up, until it rolls — a solid sphere then keeps 5/7 of its
+  speed; and whether the robot fell.
+
+``needed_peak_speed_mps``: the ball's peak speed each SPL Best Kick target asks for at the median measured share
+(rolling speed / peak) — what the foot must give the ball.
 
 The numbers say which limit binds: a foot slower than asked at no saturation is the controller's tracking; at
 saturation it is the motors; a ball slower than ~1.2× the foot is the contact; falls at high speed are balance.
@@ -25,9 +31,11 @@ import mujoco
 import numpy as np
 
 from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+from nao_kick.env.ball import speed_for_distance
 from nao_kick.env.kick_env import NaoKickEnv
 from nao_kick.env.scenario import KickScenario, KickTask
 from nao_kick.env.sim.servo import torque_envelope
+from nao_kick.eval.protocols import PROTOCOLS
 from nao_kick.robot import nao_v5 as nao
 from nao_kick.robot.lola import LOLA_JOINTS
 
@@ -71,17 +79,25 @@ def _kick(speed: float, offset: float, seed: int, timing: str) -> dict:
         if terminated or truncated:
             break
     env.close()
-    ball = float(info["ball_speed_mps"])
+    ball, travel = float(info["ball_speed_mps"]), float(info["ball_travel_m"])
+    rolling = speed_for_distance(travel)
     return {"strike_speed_mps": speed, "ball_offset_m": offset, "foot_speed_mps": foot_speed,
             "ball_speed_mps": ball, "ball_to_foot": ball / foot_speed if foot_speed > 0 else math.nan,
             "peak_joint_speed_share": dict(zip(LEG_PITCH, peak.round(3).tolist(), strict=True)),
             "saturated_share": saturated / swing_cycles if swing_cycles else math.nan,
-            "ball_travel_m": float(info["ball_travel_m"]), "fell": bool(info["fell"]),
+            "ball_travel_m": travel, "rolling_speed_mps": rolling,
+            "roll_to_peak": rolling / ball if ball > 0 else math.nan, "fell": bool(info["fell"]),
             "peak_tilt_deg": float(info["peak_tilt_deg"])}
 
 
 def run(speeds: tuple[float, ...] = DEFAULT_SPEEDS, offsets: tuple[float, ...] = DEFAULT_OFFSETS, seed: int = 0,
         timing: str = "v5") -> dict:
     rows = [_kick(v, dx, seed, timing) for dx in offsets for v in speeds]
+    shares = [row["roll_to_peak"] for row in rows if row["ball_speed_mps"] > 0]
+    share = float(np.median(shares)) if shares else math.nan
+    needed = {target.label: {"distance_m": target.distance_m,
+                             "peak_speed_mps": speed_for_distance(target.distance_m) / share}
+              for target in PROTOCOLS["spl-best-kick"].targets}
     return {"benchmark": "kick-range", "timing": timing, "seed": seed, "conditions": "noise none, oracle ball, not "
-            "randomized, left foot, straight", "rows": rows}
+            "randomized, left foot, straight", "rows": rows, "roll_to_peak_median": share,
+            "needed_peak_speed_mps": needed}
