@@ -434,3 +434,32 @@ def test_a_kick_sent_steeply_inwards_is_sent_as_far_inwards_as_the_limit(ball_xy
     limit = getattr(kick_search, limit_name)
     assert limit - kick_search.DIRECTION_STEP_DEG < inward_deg <= limit + 1e-6 and limit < 30.0
     env.close()
+
+
+def test_a_kick_sent_inwards_at_the_end_of_the_legs_reach_turns_outwards_until_it_fits(monkeypatch):
+    """A left-foot kick of a ball 3 cm beyond the spot and 2.4 cm outboard of it, commanded 16° inwards (within the
+    wide ball's limit): met at the end of the leg's reach (``INWARD_REACH_MARGIN``), it is cramped, and the plan turns
+    outwards until its contact has the margin or it is sent at most ``REACH_TURN_DEG`` inwards; without the rule the
+    command is kept."""
+    from nao_kick.controllers import kick_search
+    from nao_kick.controllers.kick_search import PlanRequest
+    from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
+    controller = WboscKickController(env.robot_spec, WboscConfig())
+    obs, _ = env.reset(seed=0)
+    controller.reset(obs)
+    command = np.array((math.cos(math.radians(-16.0)), math.sin(math.radians(-16.0)), 2.0))
+    request = PlanRequest(np.array((0.30, 0.079)), command, foot="left")
+
+    def inward_deg(plan) -> float:
+        return -(math.degrees(plan.direction) + controller.search.aim_deg("left"))
+
+    plan = controller.search.plan(request, controller.pose)[1]
+    assert plan.reach_margin >= kick_search.INWARD_REACH_MARGIN or inward_deg(plan) <= kick_search.REACH_TURN_DEG
+    assert inward_deg(plan) < 16.0 - kick_search.DIRECTION_STEP_DEG + 1e-6
+    monkeypatch.setattr(kick_search, "INWARD_REACH_MARGIN", -1.0)
+    kept = controller.search.plan(request, controller.pose)[1]
+    assert inward_deg(kept) == pytest.approx(16.0, abs=kick_search.DIRECTION_STEP_DEG + 1e-6)
+    assert kept.reach_margin < 0.04  # (the default margin) the commanded kick is met at the end of the reach
+    env.close()

@@ -143,7 +143,8 @@ class KickPlan:
             disc = wd * wd - float(w @ w) + max_horizontal**2
             return min(length, max(0.0, -wd + math.sqrt(disc))) if disc > 0 else 0.0
 
-        self.in_reach = bool(np.hypot(*(contact - hip[:2])) <= max_horizontal)
+        self.reach_margin = max_horizontal - float(np.hypot(*(contact - hip[:2])))  # [m] < 0: beyond the reach
+        self.in_reach = self.reach_margin >= 0.0
         contact = into_reach(contact)
         self.contact = contact
         # whether the foot meets the ball at all: the ball centre ahead of the sole's width, or, ahead of its corner,

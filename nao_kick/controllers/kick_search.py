@@ -47,6 +47,17 @@ MAX_INWARD_DEG = 25.0
 CRAMPED_BALL_X = -0.07
 CRAMPED_TURN_DEG = 18.0
 WIDE_BALL_Y = 0.02
+# A kick sent inwards by more than REACH_TURN_DEG [deg] whose contact point lies within INWARD_REACH_MARGIN [m] of the
+# leg's reach (KickPlan.reach_margin: a ball far and outboard, met on its outer back) is cramped too: the leg, stretched
+# across, holds the kick sole rolled 25–30° through the strike, and at v6 the returning foot's edge caught the ground
+# (noise none, the nominal robot, the oracle ball, wbosc-cmm, tuning seeds 5000–5399: 12 of 400 kicks fell, 11 of
+# them planned 15–18° inwards with the contact 1–4.4 cm inside the reach, one outwards; at v5 the same kicks stood,
+# and missed). With the rule at margins 3 / 4 / 5 cm 4 / 2 / 1 fell; at 4 cm success 178 → 182 of 400 at v6 (5 won,
+# 1 lost), 287 → 287 at v5; at v1's defaults (vision_model ball, the same seeds) 4 cm won 1 and lost 3 kicks at v6
+# (falls 9 → 7), 5 cm lost 5 (falls 9 → 6). Such a kick turns outwards, in DIRECTION_STEP_DEG steps, until it is not
+# cramped.
+REACH_TURN_DEG = 12.0
+INWARD_REACH_MARGIN = 0.04
 WAITING_START = 1.0e4  # [s] the start of a kick planned before the ball was seen (it waits: re-planned at sight)
 LOOK_SPOT = (nao.KICK_SPOT[0] - 0.03, 0.0)  # [m] where the robot looks for the ball before it has seen it
 
@@ -118,7 +129,9 @@ class KickSearch:
 
         def cramped(step: SupportStep | None, plan: KickPlan) -> bool:
             """A ball kicked steeply inwards: the swing folds the kick leg onto its joint limits."""
-            return inward_deg(plan) > inward_limit(step, plan.foot) + 1e-9
+            inward = inward_deg(plan)
+            return inward > inward_limit(step, plan.foot) + 1e-9 or (
+                inward > REACH_TURN_DEG and plan.reach_margin < INWARD_REACH_MARGIN)
 
         def inward_deg(plan: KickPlan) -> float:
             """How far [deg] the ball is sent inwards of straight (towards the support foot's side)."""
@@ -154,8 +167,11 @@ class KickSearch:
                     return step, plan
         if cramped(None, standing[1]):  # no step helps: kick as far inwards as the leg can, no farther
             foot = standing[1].foot
-            return gentle(*search(None, [-side_sign(foot) * math.radians(inward_limit(None, foot)) - commanded],
-                                  foot)[:2])
+            most = min(inward_limit(None, foot), -side_sign(foot) * math.degrees(commanded))  # [deg] inwards
+            inwards = [most - k * DIRECTION_STEP_DEG for k in range(int(most / DIRECTION_STEP_DEG) + 1)]
+            candidates = [self._plan_for(pose, ball, -side_sign(foot) * math.radians(deg), distance, None, foot,
+                                         t_start) for deg in inwards]
+            return gentle(*next((c for c in candidates if not cramped(*c[:2])), candidates[-1])[:2])
         return gentle(*standing[:2])
 
     def waiting_plan(self, command: np.ndarray, pose: StandingPose) -> tuple[None, KickPlan]:
