@@ -39,8 +39,9 @@ def _format(value: object) -> str:
 
 
 def _number(value: float, spec: str) -> str:
-    """``value`` formatted by ``spec`` (a width first); "—" in that width for NaN (nothing measured)."""
-    return f"{'—':>{int(spec.split('.')[0])}}" if math.isnan(value) else f"{value:{spec}}"
+    """``value`` formatted by ``spec`` (a width first, or none); "—" in that width for NaN (nothing measured)."""
+    width = spec.split(".")[0]
+    return f"{'—':>{int(width or 0)}}" if math.isnan(value) else f"{value:{spec}}"
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:

@@ -115,3 +115,4 @@ def test_a_policy_trained_on_another_base_is_not_exported(exported, tmp_path):
     (policy_dir / POLICY_FILE).write_text(json.dumps(card))
     with pytest.raises(ValueError, match=r"another base WBOSC.*config.kick_gains: \[500.0, 40.0\] → \[400.0, 40.0\]"):
         export_bundle(policy_dir, tmp_path / "bundle")
+    assert not (tmp_path / "bundle").exists()  # refused before anything is written

@@ -360,6 +360,32 @@ def test_the_latency_medians_skip_nan_and_the_cli_prints_a_dash_for_it():
     assert _nanmedian(np.array([np.nan, 3.0, 1.0, 2.0])) == 2.0
     assert _number(float("nan"), "5.2f") == "    —" and _number(0.288, "5.0%") == "  29%"
     assert _number(1.234, "5.1f") == "  1.2"
+    assert _number(float("nan"), ".2f") == "—" and _number(0.756, ".2f") == "0.76"  # no width
+
+
+def test_the_kick_range_summary_asks_for_the_rolling_speed_over_the_measured_share(monkeypatch):
+    """``bench kick-range``'s summary: the median rolling / peak share over the kicks that moved the ball, and each
+    SPL target's peak ball speed √(2·a·d) / share; NaN where no kick moved the ball."""
+    from nao_kick.bench import kick_range
+    from nao_kick.env.ball import ROLLING_DECELERATION
+    from nao_kick.eval.protocols import PROTOCOLS
+
+    shares = iter([0.7, 0.8, 0.0, 0.9])  # a kick that missed (no ball speed) counts not
+
+    def kick(speed, offset, seed, timing):
+        share = next(shares)
+        return {"ball_speed_mps": 2.0 if share else 0.0, "roll_to_peak": share if share else math.nan}
+
+    monkeypatch.setattr(kick_range, "_kick", kick)
+    out = kick_range.run(speeds=(1.0, 2.0), offsets=(0.0, -0.05))
+    assert out["roll_to_peak_median"] == pytest.approx(0.8)
+    for target in PROTOCOLS["spl-best-kick"].targets:
+        expected = math.sqrt(2 * ROLLING_DECELERATION * target.distance_m) / 0.8
+        assert out["needed_peak_speed_mps"][target.label]["peak_speed_mps"] == pytest.approx(expected)
+    monkeypatch.setattr(kick_range, "_kick", lambda *a: {"ball_speed_mps": 0.0, "roll_to_peak": math.nan})
+    out = kick_range.run(speeds=(1.0,), offsets=(0.0,))
+    assert math.isnan(out["roll_to_peak_median"])
+    assert all(math.isnan(n["peak_speed_mps"]) for n in out["needed_peak_speed_mps"].values())
 
 
 def test_keyframe_mirror_is_an_involution_and_keeps_the_symmetric_home():
@@ -436,30 +462,63 @@ def test_a_kick_sent_steeply_inwards_is_sent_as_far_inwards_as_the_limit(ball_xy
     env.close()
 
 
-def test_a_kick_sent_inwards_at_the_end_of_the_legs_reach_turns_outwards_until_it_fits(monkeypatch):
-    """A left-foot kick of a ball 3 cm beyond the spot and 2.4 cm outboard of it, commanded 16° inwards (within the
-    wide ball's limit): met at the end of the leg's reach (``INWARD_REACH_MARGIN``), it is cramped, and the plan turns
-    outwards until its contact has the margin or it is sent at most ``REACH_TURN_DEG`` inwards; without the rule the
-    command is kept."""
-    from nao_kick.controllers import kick_search
-    from nao_kick.controllers.kick_search import PlanRequest
+def _inward_reach_setup():
     from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
 
     env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
     controller = WboscKickController(env.robot_spec, WboscConfig())
     obs, _ = env.reset(seed=0)
     controller.reset(obs)
-    command = np.array((math.cos(math.radians(-16.0)), math.sin(math.radians(-16.0)), 2.0))
-    request = PlanRequest(np.array((0.30, 0.079)), command, foot="left")
+    env.close()
+    return controller
 
-    def inward_deg(plan) -> float:
-        return -(math.degrees(plan.direction) + controller.search.aim_deg("left"))
 
+def _inward_deg(controller, plan) -> float:
+    side = 1.0 if plan.foot == "left" else -1.0
+    return -side * (math.degrees(plan.direction) + controller.search.aim_deg(plan.foot))
+
+
+@pytest.mark.parametrize("foot", ["left", "right"])
+def test_a_kick_sent_inwards_at_the_end_of_the_legs_reach_turns_outwards_until_it_fits(foot, monkeypatch):
+    """A ball 3 cm beyond the spot and 2.4 cm outboard of it, kicked 16° inwards (within the wide ball's limit): met
+    at the end of the leg's reach (``INWARD_REACH_MARGIN``) the kick is cramped and the search turns it towards
+    straight until it is not; without the rule the command is kept."""
+    from nao_kick.controllers import kick_search
+    from nao_kick.controllers.kick_search import PlanRequest
+
+    controller = _inward_reach_setup()
+    side = 1.0 if foot == "left" else -1.0
+    command = np.array((math.cos(math.radians(16.0)), -side * math.sin(math.radians(16.0)), 2.0))
+    request = PlanRequest(np.array((0.30, side * 0.079)), command, foot=foot)
     plan = controller.search.plan(request, controller.pose)[1]
-    assert plan.reach_margin >= kick_search.INWARD_REACH_MARGIN or inward_deg(plan) <= kick_search.REACH_TURN_DEG
-    assert inward_deg(plan) < 16.0 - kick_search.DIRECTION_STEP_DEG + 1e-6
+    assert plan.reach_margin >= kick_search.INWARD_REACH_MARGIN or (
+        _inward_deg(controller, plan) <= kick_search.REACH_TURN_DEG + 1e-6)
+    assert _inward_deg(controller, plan) < 16.0 - kick_search.DIRECTION_STEP_DEG + 1e-6
     monkeypatch.setattr(kick_search, "INWARD_REACH_MARGIN", -1.0)
     kept = controller.search.plan(request, controller.pose)[1]
-    assert inward_deg(kept) == pytest.approx(16.0, abs=kick_search.DIRECTION_STEP_DEG + 1e-6)
+    assert _inward_deg(controller, kept) == pytest.approx(16.0, abs=1e-6)
     assert kept.reach_margin < 0.04  # (the default margin) the commanded kick is met at the end of the reach
-    env.close()
+
+
+def test_a_kick_past_the_inward_limit_at_the_end_of_the_reach_walks_down_from_the_limit():
+    """The same ball commanded 24° inwards (past the wide ball's 18° limit, beyond the search's slack): the kick
+    goes in ``DIRECTION_STEP_DEG`` steps from the limit towards straight and takes the first that is not cramped —
+    the step before it is — the same for either foot (a kick at exactly ``REACH_TURN_DEG`` is not cramped)."""
+    from nao_kick.controllers import kick_search
+    from nao_kick.controllers.kick_search import PlanRequest
+
+    controller = _inward_reach_setup()
+    inwards = []
+    for side, foot in ((1.0, "left"), (-1.0, "right")):
+        command = np.array((math.cos(math.radians(24.0)), -side * math.sin(math.radians(24.0)), 2.0))
+        ball = np.array((0.30, side * 0.079))
+        plan = controller.search.plan(PlanRequest(ball, command, foot=foot), controller.pose)[1]
+        inward = _inward_deg(controller, plan)
+        steps = (kick_search.CRAMPED_TURN_DEG - inward) / kick_search.DIRECTION_STEP_DEG
+        assert steps == pytest.approx(round(steps), abs=1e-6) and round(steps) >= 1  # on the walk, below the limit
+        assert plan.reach_margin >= kick_search.INWARD_REACH_MARGIN or inward <= kick_search.REACH_TURN_DEG + 1e-6
+        before = controller.search._plan_for(controller.pose, ball, -side * math.radians(
+            inward + kick_search.DIRECTION_STEP_DEG), 2.0, None, foot, 0.0)[1]  # one step further inwards
+        assert before.reach_margin < kick_search.INWARD_REACH_MARGIN
+        inwards.append(inward)
+    assert inwards[0] == pytest.approx(inwards[1], abs=1e-6)

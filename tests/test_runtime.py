@@ -130,7 +130,7 @@ def test_a_bundle_for_another_base_wbosc_is_refused(bundle, tmp_path):
     share = BLACKBOX_MEASURED_SPEED_SHARE["v6"]
     with pytest.raises(ValueError, match=rf"another base WBOSC.*interface.drift_correction: 1.0 → {share}"):
         KickRuntime(copy)
-    contract["format_version"] = 1  # a bundle of the contract without a base
+    contract["format_version"] = 1  # a bundle exported before the contract held the base
     (copy / "contract.json").write_text(json.dumps(contract))
     with pytest.raises(ValueError, match="version 1; this runtime reads 'nao-kick-bundle' version 2"):
         KickRuntime(copy)

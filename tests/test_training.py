@@ -43,8 +43,13 @@ def test_a_smoke_run_keeps_the_base_while_the_critic_warms_up_and_resumes(tmp_pa
 
     (run / "checkpoints" / "model_4096_steps.zip").unlink()  # as if stopped after the first checkpoint
     train(resume=run, progress=False, eval_freq=2048, eval_episodes=1, checkpoint_freq=2048)
-    segments = json.loads((run / "run.json").read_text())["segments"]
-    assert [(s["from_steps"], s["to_steps"]) for s in segments] == [(0, 4096), (2048, 2048 + rollout)]
+    record = json.loads((run / "run.json").read_text())
+    assert [(s["from_steps"], s["to_steps"]) for s in record["segments"]] == [(0, 4096), (2048, 2048 + rollout)]
+    assert record["base"] == policy.card["base"]  # the base recorded at the start is the card's
+    record["base"]["config"]["posture_gains"] = [1.0, 1.0]  # as if started with code of other defaults
+    (run / "run.json").write_text(json.dumps(record))
+    with pytest.raises(ValueError, match=r"another base WBOSC.*config.posture_gains: \[1.0, 1.0\] → \[60.0, 12.0\]"):
+        train(resume=run, progress=False, eval_freq=2048, eval_episodes=1, checkpoint_freq=2048)
 
 
 def test_an_interrupted_run_keeps_what_it_learnt_and_resumes_from_there(tmp_path):

@@ -314,7 +314,12 @@ def test_the_base_fingerprint_records_what_the_controller_computes_from(tmp_path
     changed = tmp_path / "calibration.json"  # one byte of the calibration changed
     changed.write_bytes(default_calibration_path("cmm").read_bytes() + b"\n")
     lines = fingerprint_differences(v5, base_fingerprint(WboscConfig(calibration_path=str(changed)), "v5"))
-    assert [line.split(":")[0] for line in lines] == ["config.calibration_path", "kick_calibration_sha256"]
+    assert [line.split(":")[0] for line in lines] == ["kick_calibration_sha256"]  # its content, not where it lies
+    same = tmp_path / "same.json"
+    same.write_bytes(default_calibration_path("cmm").read_bytes())
+    assert base_fingerprint(WboscConfig(calibration_path=str(same)), "v5") == v5
+    numpy = base_fingerprint(WboscConfig(interface_options={"drift_correction": np.float32(0.5)}), "v5")
+    assert numpy["interface"]["drift_correction"] == 0.5 and isinstance(numpy["interface"]["drift_correction"], float)
     assert base_fingerprint(WboscConfig(strike_speed=1.0, aim_correction=False), "v5")[
         "kick_calibration_sha256"] is None  # a config that loads no calibration
     integration = interface_arguments(WboscConfig(interface="integration", interface_options={"pure": True}), "v6")

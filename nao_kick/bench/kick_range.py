@@ -13,8 +13,8 @@ none, the oracle ball, not randomized: the limits even there). Each kick records
   envelope (``servo.torque_envelope``, within 2 %, at the cycle's last physics step);
 - the rest distance (simulated to the end), the rolling speed it implies (``ball.speed_for_distance``: the
   carpet's rolling deceleration) and its share of the ball's peak speed: a ball struck at its centre's height
-  leaves without spin and slides, friction spinning it up, until it rolls — a solid sphere then keeps 5/7 of its
-  speed; and whether the robot fell.
+  leaves with little spin and slides, friction spinning it up, until it rolls — a solid sphere struck without spin
+  then keeps 5/7 of its speed; and whether the robot fell.
 
 ``needed_peak_speed_mps``: the ball's peak speed each SPL Best Kick target asks for at the median measured share
 (rolling speed / peak) — what the foot must give the ball.
@@ -96,7 +96,7 @@ def run(speeds: tuple[float, ...] = DEFAULT_SPEEDS, offsets: tuple[float, ...] =
     shares = [row["roll_to_peak"] for row in rows if row["ball_speed_mps"] > 0]
     share = float(np.median(shares)) if shares else math.nan
     needed = {target.label: {"distance_m": target.distance_m,
-                             "peak_speed_mps": speed_for_distance(target.distance_m) / share}
+                             "peak_speed_mps": speed_for_distance(target.distance_m) / share if share > 0 else math.nan}
               for target in PROTOCOLS["spl-best-kick"].targets}
     return {"benchmark": "kick-range", "timing": timing, "seed": seed, "conditions": "noise none, oracle ball, not "
             "randomized, left foot, straight", "rows": rows, "roll_to_peak_median": share,

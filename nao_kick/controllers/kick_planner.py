@@ -151,8 +151,7 @@ class KickPlan:
         # with the contact short of the leg's reach (at the end of its reach the lagging foot falls short and its
         # corner passes beside the ball: such kicks did not touch it)
         lateral = touch_offset(foot, ball_xy, direction, contact) - nao.SOLE_CENTER_Y_OUTBOARD
-        self.meets_ball = bool(abs(lateral) <= nao.SOLE_SIZE[1] / 2
-                               or np.hypot(*(contact - hip[:2])) <= max_horizontal - CORNER_REACH_MARGIN)
+        self.meets_ball = bool(abs(lateral) <= nao.SOLE_SIZE[1] / 2 or self.reach_margin >= CORNER_REACH_MARGIN)
         through = contact + reach_along(contact, FOLLOW_THROUGH) * d  # cut short where the leg ends
         T, v = timing, foot_speed
         self.t_lift = t_start + T.shift

@@ -52,11 +52,11 @@ WIDE_BALL_Y = 0.02
 # across, holds the kick sole rolled 25–30° through the strike, and at v6 the returning foot's edge caught the ground
 # (noise none, the nominal robot, the oracle ball, wbosc-cmm, tuning seeds 5000–5399: 12 of 400 kicks fell, 11 of
 # them planned 15–18° inwards with the contact 1–4.4 cm inside the reach, one outwards; at v5 the same kicks stood,
-# and missed). With the rule at margins 3 / 4 / 5 cm 4 / 2 / 1 fell; at 4 cm success 178 → 182 of 400 at v6 (5 won,
-# 1 lost), 287 → 287 at v5; at v1's defaults (vision_model ball, the same seeds) 4 cm won 1 and lost 3 kicks at v6
-# (falls 9 → 7), 5 cm lost 5 (falls 9 → 6). Such a kick turns outwards, in DIRECTION_STEP_DEG steps, until it is not
-# cramped.
-REACH_TURN_DEG = 12.0
+# and missed). With the rule (10°, 4 cm) 2 fell (margins 3 / 5 cm: 4 / 1; 12° let one of 1.1 cm fall at 12°),
+# success 178 → 182 of 400 at v6 (5 won, 1 lost), 287 → 287 at v5; at v1's defaults (vision_model ball, the same
+# seeds) 181 → 179 at v6 (1 won, 3 lost; falls 9 → 7; 5 cm: 5 lost, falls 6), 210 → 211 at v5 (falls 2 → 2). Such a
+# kick turns outwards, in DIRECTION_STEP_DEG steps, until it is not cramped.
+REACH_TURN_DEG = 10.0
 INWARD_REACH_MARGIN = 0.04
 WAITING_START = 1.0e4  # [s] the start of a kick planned before the ball was seen (it waits: re-planned at sight)
 LOOK_SPOT = (nao.KICK_SPOT[0] - 0.03, 0.0)  # [m] where the robot looks for the ball before it has seen it
@@ -128,10 +128,11 @@ class KickSearch:
             return CRAMPED_TURN_DEG if close or wide else MAX_INWARD_DEG
 
         def cramped(step: SupportStep | None, plan: KickPlan) -> bool:
-            """A ball kicked steeply inwards: the swing folds the kick leg onto its joint limits."""
+            """A ball kicked steeply inwards (the swing folds the kick leg onto its joint limits), or inwards at the
+            end of the leg's reach (the leg stretched across rolls the sole)."""
             inward = inward_deg(plan)
             return inward > inward_limit(step, plan.foot) + 1e-9 or (
-                inward > REACH_TURN_DEG and plan.reach_margin < INWARD_REACH_MARGIN)
+                inward > REACH_TURN_DEG + 1e-9 and plan.reach_margin < INWARD_REACH_MARGIN)
 
         def inward_deg(plan: KickPlan) -> float:
             """How far [deg] the ball is sent inwards of straight (towards the support foot's side)."""
@@ -166,12 +167,14 @@ class KickSearch:
                 if fits(step, plan) and strongest >= STRENGTH_MARGIN * distance:
                     return step, plan
         if cramped(None, standing[1]):  # no step helps: kick as far inwards as the leg can, no farther
+            # (the search turns only towards straight, so the command is at least as far inwards as the cramped
+            # kick, over REACH_TURN_DEG: the walk down from it ends, at the latest, at a kick of REACH_TURN_DEG or
+            # less, which is never cramped)
             foot = standing[1].foot
             most = min(inward_limit(None, foot), -side_sign(foot) * math.degrees(commanded))  # [deg] inwards
-            inwards = [most - k * DIRECTION_STEP_DEG for k in range(int(most / DIRECTION_STEP_DEG) + 1)]
-            candidates = [self._plan_for(pose, ball, -side_sign(foot) * math.radians(deg), distance, None, foot,
-                                         t_start) for deg in inwards]
-            return gentle(*next((c for c in candidates if not cramped(*c[:2])), candidates[-1])[:2])
+            walk = (self._plan_for(pose, ball, -side_sign(foot) * math.radians(most - k * DIRECTION_STEP_DEG),
+                                   distance, None, foot, t_start) for k in range(int(most / DIRECTION_STEP_DEG) + 1))
+            return gentle(*next(c for c in walk if not cramped(*c[:2]))[:2])
         return gentle(*standing[:2])
 
     def waiting_plan(self, command: np.ndarray, pose: StandingPose) -> tuple[None, KickPlan]:

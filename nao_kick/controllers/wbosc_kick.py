@@ -176,8 +176,8 @@ class WboscConfig:
             gains = getattr(self, name)
             if gains is not None and (len(gains) != 2 or min(gains) < 0):
                 raise ValueError(f"{name} must be two gains (kp, kd) ≥ 0, got {gains}")
-        if self.interface not in ("blackbox", "integration"):
-            raise ValueError(f"interface must be 'blackbox' or 'integration', got {self.interface!r}")
+        if self.interface not in INTERFACES:
+            raise ValueError(f"interface must be one of {sorted(INTERFACES)}, got {self.interface!r}")
         unknown = [name for name in self.position_joints if name not in LOLA_JOINTS]
         if unknown:
             raise ValueError(f"position_joints: {unknown} are not LoLA joints")
@@ -223,7 +223,7 @@ def calibration_path(config: WboscConfig, timing: str) -> Path | None:
     fixed strike speed, no aim correction)."""
     if config.strike_speed is not None and not config.aim_correction:
         return None
-    if config.calibration_path is not None:
+    if config.calibration_path:
         return Path(config.calibration_path)
     own = default_calibration_path(config.balance, timing)
     return own if own.exists() else default_calibration_path(config.balance)
@@ -235,11 +235,29 @@ def base_fingerprint(config: WboscConfig, timing: str) -> dict:
     kick calibration it loads. A residual holds only on the base it was trained on: policy cards and robot bundles
     record this, and what runs them compares it (``fingerprint_differences``)."""
     path = calibration_path(config, timing)
-    fingerprint = {"config": dataclasses.asdict(config), "timing": timing,
+    fields = dataclasses.asdict(config)
+    del fields["calibration_path"]  # where the file lies is no matter: its hash is recorded
+    fingerprint = {"config": fields, "timing": timing,
                    "interface": {"kind": config.interface, **interface_arguments(config, timing)},
                    "servo_gains_sha256": hashlib.sha256(default_gains_path().read_bytes()).hexdigest(),
                    "kick_calibration_sha256": None if path is None else hashlib.sha256(path.read_bytes()).hexdigest()}
-    return json.loads(json.dumps(fingerprint, default=str))
+    return json.loads(json.dumps(fingerprint, default=_json_scalar))
+
+
+def _json_scalar(value: object) -> object:
+    """A numpy scalar as its Python value; anything else JSON cannot hold is an error (not its str)."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"the base fingerprint cannot hold {value!r} ({type(value).__name__})")
+
+
+def check_base(recorded: dict, current: dict, what: str, remedy: str) -> None:
+    """``ValueError`` naming every entry in which a recorded ``base_fingerprint`` (of a policy card or bundle, ``what``)
+    differs from the one this code builds, and what to do (``remedy``); nothing if they agree."""
+    changed = fingerprint_differences(recorded, current)
+    if changed:
+        raise ValueError(f"{what} was made on another base WBOSC than this code builds ({remedy}): "
+                         + "; ".join(changed))
 
 
 def fingerprint_differences(recorded: dict, current: dict, prefix: str = "") -> list[str]:

@@ -26,7 +26,7 @@ import torch
 from torch import nn
 
 from nao_kick.controllers.residual import frame_size
-from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, base_fingerprint, fingerprint_differences
+from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, base_fingerprint, check_base
 from nao_kick.deploy.bundle import CONTRACT_FILE, CONTRACT_FORMAT, CONTRACT_VERSION, NUMPY_FILE, ONNX_FILE
 from nao_kick.eval.provenance import git_commit, package_versions
 from nao_kick.robot.lola import LOLA_JOINTS
@@ -92,6 +92,8 @@ def export_bundle(policy_dir: Path | str, out_dir: Path | str) -> Path:
 
     policy = LoadedPolicy(policy_dir)
     card, residual = policy.card, policy.residual
+    check_base(card["base"], base_fingerprint(residual.wbosc_config(), card["timing"]), str(policy_dir),
+               "retrain it, or export it with the code it was trained with")  # before anything is written
     size = card["observation_size"]
     if policy._norm is not None:
         mean, std, clip = policy._norm
@@ -114,10 +116,6 @@ def export_bundle(policy_dir: Path | str, out_dir: Path | str) -> Path:
     env = NaoKickEnv(timing=card["timing"], ball_obs="oracle", randomize=False)
     spec = env.robot_spec
     env.close()
-    changed = fingerprint_differences(card["base"], base_fingerprint(residual.wbosc_config(), card["timing"]))
-    if changed:
-        raise ValueError(f"{policy_dir} was trained on another base WBOSC than this code builds (retrain it, or "
-                         f"export it with the code it was trained with): " + "; ".join(changed))
     contract = {
         "format": CONTRACT_FORMAT, "format_version": CONTRACT_VERSION, "policy": card["name"],
         "observation": {"size": size, "history": residual.history, "frame_size": frame_size(spec),

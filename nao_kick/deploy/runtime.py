@@ -36,7 +36,7 @@ import numpy as np
 
 from nao_kick.controllers.planning import ProcessPlanner
 from nao_kick.controllers.residual import ResidualConfig, ResidualKick, frame_size
-from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, fingerprint_differences
+from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, base_fingerprint, check_base
 from nao_kick.deploy.bundle import Bundle, load_bundle
 from nao_kick.deploy.lola import RECEIVE_BYTES, SOCKET_PATH, MalformedPacketError, decode, pack_command, parse_sensors
 from nao_kick.deploy.perception import PerceptionInput
@@ -104,6 +104,8 @@ class KickRuntime:
         if probe.shape != (NUM_LOLA_JOINTS,):
             raise ValueError(f"bundle {self.bundle.path}: the network answers shape {probe.shape}, not "
                              f"({NUM_LOLA_JOINTS},)")
+        check_base(contract["base"], base_fingerprint(residual.wbosc_config(), self.spec.timing),
+                   f"bundle {self.bundle.path}", "export it again from a policy trained with this code")
         self.perception = perception  # the ball and command where the packets carry none (a robot's LoLA)
         self.planner = ProcessPlanner(plan_latency_cycles, block=plan_wait)  # its process starts with the kick
         try:
@@ -111,11 +113,6 @@ class KickRuntime:
         except BaseException:
             self.planner.close()
             raise
-        changed = fingerprint_differences(contract["base"], self.kick.base.fingerprint)
-        if changed:
-            self.planner.close()
-            raise ValueError(f"bundle {self.bundle.path} was exported for another base WBOSC than this code builds "
-                             f"(export it again from a policy trained with this code): " + "; ".join(changed))
         self.dt = self.spec.control_dt
         self.ramp_s = float(ramp_s)
         self.budget_s = budget_s if budget_s is not None else 0.5 * self.dt

@@ -23,7 +23,7 @@ import numpy as np
 
 from nao_kick.controllers.planning import Planner
 from nao_kick.controllers.residual import ResidualConfig, ResidualKick
-from nao_kick.controllers.wbosc_kick import base_fingerprint, fingerprint_differences
+from nao_kick.controllers.wbosc_kick import base_fingerprint, check_base
 from nao_kick.robot.spec import RobotSpec
 
 POLICY_FILE = "policy.json"
@@ -37,8 +37,9 @@ ALGOS = ("PPO", "SAC")
 
 
 def save_policy(out_dir: Path | str, model: Any, name: str, residual: ResidualConfig, timing: str,
-                normalization: Any | None = None, info: dict | None = None) -> Path:
-    """Write a policy folder from an SB3 ``model`` (and its ``VecNormalize``); returns the folder."""
+                normalization: Any | None = None, info: dict | None = None, base: dict | None = None) -> Path:
+    """Write a policy folder from an SB3 ``model`` (and its ``VecNormalize``); returns the folder. ``base``: the
+    fingerprint of the base WBOSC it was trained on (``base_fingerprint``; None: the one this code builds)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     algo = type(model).__name__
@@ -50,7 +51,8 @@ def save_policy(out_dir: Path | str, model: Any, name: str, residual: ResidualCo
         np.savez(out / NORMALIZATION_FILE, mean=rms.mean, var=rms.var, epsilon=normalization.epsilon,
                  clip=normalization.clip_obs)
     card = {"format": FORMAT, "format_version": FORMAT_VERSION, "name": name, "algo": algo,
-            "residual": asdict(residual), "timing": timing, "base": base_fingerprint(residual.wbosc_config(), timing),
+            "residual": asdict(residual), "timing": timing,
+            "base": base if base is not None else base_fingerprint(residual.wbosc_config(), timing),
             "observation_size": int(model.observation_space.shape[0]), "normalization": normalization is not None,
             "info": info or {}}
     (out / POLICY_FILE).write_text(json.dumps(card, indent=2) + "\n")
@@ -99,6 +101,8 @@ def read_card(policy_dir: Path | str) -> dict:
                          f"reads {FORMAT!r} version {FORMAT_VERSION}")
     if card.get("algo") not in ALGOS:
         raise ValueError(f"{path}: algo must be one of {ALGOS}, got {card.get('algo')!r}")
+    if not isinstance(card.get("base"), dict):
+        raise ValueError(f"{path}: no base WBOSC fingerprint (\"base\")")
     if not (Path(policy_dir) / MODEL_FILE).is_file():
         raise ValueError(f"{policy_dir}: no {MODEL_FILE}")
     return card
@@ -146,6 +150,8 @@ def policy_controller(policy_dir: Path | str, spec: RobotSpec, planner: Planner 
     """The controller of a policy folder for the robot ``spec``: the WBOSC (its plan search on ``planner``, None:
     inline) plus the folder's residual."""
     policy = load_policy(str(Path(policy_dir).resolve()))
+    check_base(policy.card["base"], base_fingerprint(policy.residual.wbosc_config(), spec.timing), str(policy_dir),
+               "retrain it, or run the code it was trained with")
     kick = ResidualKick(spec, policy.residual, policy, planner)
     if kick.observation_size != policy.card["observation_size"]:
         raise ValueError(f"{policy_dir}: the policy takes {policy.card['observation_size']} observations, this "
@@ -153,8 +159,4 @@ def policy_controller(policy_dir: Path | str, spec: RobotSpec, planner: Planner 
     if spec.timing != policy.card["timing"]:
         raise ValueError(f"{policy_dir} was trained at timing {policy.card['timing']!r}, the env runs "
                          f"{spec.timing!r}")
-    changed = fingerprint_differences(policy.card["base"], kick.base.fingerprint)
-    if changed:
-        raise ValueError(f"{policy_dir} was trained on another base WBOSC than this code builds (retrain it, or run "
-                         f"the code it was trained with): " + "; ".join(changed))
     return kick

@@ -7,7 +7,9 @@ holds:
 
 - ``config.yml``: the exact section trained, with the overrides (seed, timesteps, n_envs) applied;
 - ``run.json``: algorithm, env, seed, the provenance (commit, versions, model and calibration hashes), the machine
-  and its cores, the command; at the end the wall time and the env steps/s including updates;
+  and its cores, the command, a residual run's base WBOSC fingerprint (recorded at its start: a resume with code
+  that builds another base is refused, and the policy card carries the recorded one); at the end the wall time
+  and the env steps/s including updates;
 - ``tb/`` (TensorBoard), ``eval/evaluations.npz`` (``EvalCallback``: mean return and success rate on a separate
   env, seeds ``EVAL_SEED + seed``; a resumed segment's in ``eval/from-<steps>/``), ``checkpoints/`` (model and
   VecNormalize statistics every ``checkpoint_freq`` steps: ``--resume RUN [--timesteps N]`` continues from the
@@ -143,6 +145,7 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     from nao_kick.controllers.residual import ResidualConfig
+    from nao_kick.controllers.wbosc_kick import base_fingerprint, check_base
     from nao_kick.training.policy_dir import save_policy
 
     if resume is not None:
@@ -185,6 +188,15 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
         torch.set_num_threads(num_threads)
     record = json.loads((run_dir / "run.json").read_text())
     record.update(vec_env=vec_env, num_threads=num_threads)
+    residual = ResidualConfig(**env_kwargs["residual"]) if isinstance(env_kwargs.get("residual"), dict) else None
+    trains_residual = residual is not None or env_id == "NaoKickResidual-v1"
+    if trains_residual:  # the base the residual learns on, fixed when the run starts
+        residual = residual or ResidualConfig()
+        base = base_fingerprint(residual.wbosc_config(), env_kwargs.get("timing", "v5"))
+        if "base" in record:
+            check_base(record["base"], base, f"training run {run_dir}",
+                       "resume it with the code it was started with, or start a new run")
+        record["base"] = base
     write_json_atomic(run_dir / "run.json", record)
     make = functools.partial(make_registered, env_id)
     done_before = _latest_checkpoint(run_dir)[2] if resume is not None else 0
@@ -225,14 +237,14 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
             venv.save(str(run_dir / "checkpoints" / f"model_vecnormalize_{model.num_timesteps}_steps.pkl"))
     wall = time.perf_counter() - start
     steps = model.num_timesteps - done_before
-    residual = ResidualConfig(**env_kwargs["residual"]) if isinstance(env_kwargs.get("residual"), dict) else None
     policy_out = run_dir / "policy"
     if policy_out.exists():
         shutil.rmtree(policy_out)
-    if residual is not None or env_id == "NaoKickResidual-v1":
-        save_policy(policy_out, model, run_dir.name, residual or ResidualConfig(), env_kwargs.get("timing", "v5"),
+    if trains_residual:
+        save_policy(policy_out, model, run_dir.name, residual, env_kwargs.get("timing", "v5"),
                     venv if normalize is not None else None,
-                    info={"timesteps": model.num_timesteps, "seed": seed, "config": str(run_dir / "config.yml")})
+                    info={"timesteps": model.num_timesteps, "seed": seed, "config": str(run_dir / "config.yml")},
+                    base=record["base"])
     else:
         model.save(run_dir / "model.zip")
         if normalize is not None:
