@@ -382,10 +382,12 @@ def test_the_kick_range_summary_asks_for_the_rolling_speed_over_the_measured_sha
     for target in PROTOCOLS["spl-best-kick"].targets:
         expected = math.sqrt(2 * ROLLING_DECELERATION * target.distance_m) / 0.8
         assert out["needed_peak_speed_mps"][target.label]["peak_speed_mps"] == pytest.approx(expected)
-    monkeypatch.setattr(kick_range, "_kick", lambda *a: {"ball_speed_mps": 0.0, "roll_to_peak": math.nan})
-    out = kick_range.run(speeds=(1.0,), offsets=(0.0,))
-    assert math.isnan(out["roll_to_peak_median"])
-    assert all(math.isnan(n["peak_speed_mps"]) for n in out["needed_peak_speed_mps"].values())
+    for row in ({"ball_speed_mps": 0.0, "roll_to_peak": math.nan},  # no kick moved the ball
+                {"ball_speed_mps": 2.0, "roll_to_peak": 0.0}):  # it moved, and rolled nowhere
+        monkeypatch.setattr(kick_range, "_kick", lambda *a, row=row: row)
+        out = kick_range.run(speeds=(1.0,), offsets=(0.0,))
+        assert all(math.isnan(n["peak_speed_mps"]) for n in out["needed_peak_speed_mps"].values())
+    assert out["roll_to_peak_median"] == 0.0
 
 
 def test_keyframe_mirror_is_an_involution_and_keeps_the_symmetric_home():
@@ -500,17 +502,20 @@ def test_a_kick_sent_inwards_at_the_end_of_the_legs_reach_turns_outwards_until_i
     assert kept.reach_margin < 0.04  # (the default margin) the commanded kick is met at the end of the reach
 
 
-def test_a_kick_past_the_inward_limit_at_the_end_of_the_reach_walks_down_from_the_limit():
-    """The same ball commanded 24° inwards (past the wide ball's 18° limit, beyond the search's slack): the kick
-    goes in ``DIRECTION_STEP_DEG`` steps from the limit towards straight and takes the first that is not cramped —
-    the step before it is — the same for either foot (a kick at exactly ``REACH_TURN_DEG`` is not cramped)."""
+@pytest.mark.parametrize("reach_turn_deg", [10.0, 12.0])
+def test_a_kick_past_the_inward_limit_at_the_end_of_the_reach_walks_down_from_the_limit(reach_turn_deg, monkeypatch):
+    """The same ball commanded 23° inwards (past the wide ball's 18° limit, beyond the search's slack, off the
+    limit's 2° grid): the kick goes in ``DIRECTION_STEP_DEG`` steps from the limit towards straight and takes the
+    first that is not cramped — the step before it is — the same for either foot (a kick at exactly
+    ``REACH_TURN_DEG`` is not cramped: at 12° the left foot's angle computes a rounding error above it)."""
     from nao_kick.controllers import kick_search
     from nao_kick.controllers.kick_search import PlanRequest
 
+    monkeypatch.setattr(kick_search, "REACH_TURN_DEG", reach_turn_deg)
     controller = _inward_reach_setup()
     inwards = []
     for side, foot in ((1.0, "left"), (-1.0, "right")):
-        command = np.array((math.cos(math.radians(24.0)), -side * math.sin(math.radians(24.0)), 2.0))
+        command = np.array((math.cos(math.radians(23.0)), -side * math.sin(math.radians(23.0)), 2.0))
         ball = np.array((0.30, side * 0.079))
         plan = controller.search.plan(PlanRequest(ball, command, foot=foot), controller.pose)[1]
         inward = _inward_deg(controller, plan)
@@ -522,3 +527,5 @@ def test_a_kick_past_the_inward_limit_at_the_end_of_the_reach_walks_down_from_th
         assert before.reach_margin < kick_search.INWARD_REACH_MARGIN
         inwards.append(inward)
     assert inwards[0] == pytest.approx(inwards[1], abs=1e-6)
+    if reach_turn_deg == 12.0:  # its margin is under 4 cm there: kept only because it is not over the turn
+        assert inwards[0] == pytest.approx(12.0, abs=1e-6)

@@ -14,7 +14,7 @@ import pytest
 import nao_kick.env  # noqa: F401  (registers the envs)
 from nao_kick.controllers import make_controller
 from nao_kick.controllers.residual import ResidualConfig, ResidualKick, frame_size
-from nao_kick.controllers.wbosc_kick import KICK_PHASES, PLAN_FEATURES
+from nao_kick.controllers.wbosc_kick import KICK_PHASES, PLAN_FEATURES, base_fingerprint
 from nao_kick.env.kick_env import NaoKickEnv
 from nao_kick.eval import leaderboard
 from nao_kick.eval.entries import entry_factory, policy_entry
@@ -118,8 +118,12 @@ def test_a_policy_folder_is_checked_and_run_as_a_leaderboard_entry(untrained, tm
     (other / POLICY_FILE).write_text(json.dumps({**card, "format_version": 99}))
     with pytest.raises(ValueError, match="version 99"):
         entry_factory(policy_entry(other))
-    (other / POLICY_FILE).write_text(json.dumps({**card, "timing": "v6"}))
-    with pytest.raises(ValueError, match="trained at timing 'v6'"):
+    (other / POLICY_FILE).write_text(json.dumps({key: value for key, value in card.items() if key != "base"}))
+    with pytest.raises(ValueError, match="no base WBOSC fingerprint"):
+        entry_factory(policy_entry(other))
+    v6_base = base_fingerprint(ResidualConfig(history=2).wbosc_config(), "v6")  # a card as saved at v6
+    (other / POLICY_FILE).write_text(json.dumps({**card, "timing": "v6", "base": v6_base}))
+    with pytest.raises(ValueError, match="trained at timing 'v6'"):  # the cause, not the base it implies
         entry_factory(policy_entry(other))(NaoKickEnv(**CONDITIONS).robot_spec)
     changed = shutil.copytree(other, tmp_path / "changed")  # another folder: load_policy caches per folder
     base = json.loads(json.dumps(card["base"]))

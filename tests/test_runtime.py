@@ -120,15 +120,24 @@ def test_a_bundle_for_another_robot_model_is_refused(bundle, tmp_path):
         KickRuntime(copy)
 
 
-def test_a_bundle_for_another_base_wbosc_is_refused(bundle, tmp_path):
+def test_a_bundle_for_another_base_wbosc_is_refused(bundle, tmp_path, monkeypatch):
+    import nao_kick.deploy.runtime as runtime_module
     from nao_kick.controllers.wbosc_kick import BLACKBOX_MEASURED_SPEED_SHARE
 
     copy = shutil.copytree(bundle[0], tmp_path / "other")
     contract = json.loads((copy / "contract.json").read_text())
-    contract["base"]["interface"]["drift_correction"] = 1.0  # exported before the v6 share was 0.35
+    contract["base"]["interface"]["drift_correction"] = 1.0  # a base that fed forward the measured speed at v6
     (copy / "contract.json").write_text(json.dumps(contract))
     share = BLACKBOX_MEASURED_SPEED_SHARE["v6"]
+    started = []
+    monkeypatch.setattr(runtime_module, "ProcessPlanner", lambda *a, **k: started.append(a))
     with pytest.raises(ValueError, match=rf"another base WBOSC.*interface.drift_correction: 1.0 → {share}"):
+        KickRuntime(copy)
+    assert not started  # refused before its planner process starts
+    monkeypatch.undo()
+    del contract["base"]
+    (copy / "contract.json").write_text(json.dumps(contract))
+    with pytest.raises(ValueError, match="no base WBOSC fingerprint"):
         KickRuntime(copy)
     contract["format_version"] = 1  # a bundle exported before the contract held the base
     (copy / "contract.json").write_text(json.dumps(contract))

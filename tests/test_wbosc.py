@@ -320,6 +320,8 @@ def test_the_base_fingerprint_records_what_the_controller_computes_from(tmp_path
     assert base_fingerprint(WboscConfig(calibration_path=str(same)), "v5") == v5
     numpy = base_fingerprint(WboscConfig(interface_options={"drift_correction": np.float32(0.5)}), "v5")
     assert numpy["interface"]["drift_correction"] == 0.5 and isinstance(numpy["interface"]["drift_correction"], float)
+    with pytest.raises(TypeError, match="cannot hold"):  # not its str: a value JSON cannot hold is an error
+        base_fingerprint(WboscConfig(interface_options={"drift_correction": tmp_path}), "v5")
     assert base_fingerprint(WboscConfig(strike_speed=1.0, aim_correction=False), "v5")[
         "kick_calibration_sha256"] is None  # a config that loads no calibration
     integration = interface_arguments(WboscConfig(interface="integration", interface_options={"pure": True}), "v6")

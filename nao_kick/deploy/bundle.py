@@ -93,6 +93,8 @@ def load_bundle(path: Path | str) -> Bundle:
         raise ValueError(f"{contract_path}: format {contract.get('format')!r} version "
                          f"{contract.get('format_version')!r}; this runtime reads {CONTRACT_FORMAT!r} version "
                          f"{CONTRACT_VERSION}")
+    if not isinstance(contract.get("base"), dict):
+        raise ValueError(f"{contract_path}: no base WBOSC fingerprint (\"base\")")
     files = contract.get("files", {})
     unlisted = [name for name in (ONNX_FILE, NUMPY_FILE) if name not in files]
     if unlisted:

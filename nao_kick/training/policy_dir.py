@@ -150,13 +150,13 @@ def policy_controller(policy_dir: Path | str, spec: RobotSpec, planner: Planner 
     """The controller of a policy folder for the robot ``spec``: the WBOSC (its plan search on ``planner``, None:
     inline) plus the folder's residual."""
     policy = load_policy(str(Path(policy_dir).resolve()))
+    if spec.timing != policy.card["timing"]:  # (its base differs too: say the cause)
+        raise ValueError(f"{policy_dir} was trained at timing {policy.card['timing']!r}, the env runs "
+                         f"{spec.timing!r}")
     check_base(policy.card["base"], base_fingerprint(policy.residual.wbosc_config(), spec.timing), str(policy_dir),
                "retrain it, or run the code it was trained with")
     kick = ResidualKick(spec, policy.residual, policy, planner)
     if kick.observation_size != policy.card["observation_size"]:
         raise ValueError(f"{policy_dir}: the policy takes {policy.card['observation_size']} observations, this "
                          f"robot spec gives {kick.observation_size} (another env layout or history)")
-    if spec.timing != policy.card["timing"]:
-        raise ValueError(f"{policy_dir} was trained at timing {policy.card['timing']!r}, the env runs "
-                         f"{spec.timing!r}")
     return kick

@@ -33,12 +33,15 @@ import time
 from datetime import UTC, datetime
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from nao_kick.eval.provenance import provenance
 from nao_kick.jsonio import write_json_atomic
+
+if TYPE_CHECKING:
+    from nao_kick.controllers.residual import ResidualConfig
 
 ALGOS = ("ppo", "sac")
 EVAL_SEED = 50_000_000  # the evaluation callback's env: far from every seed range the README names
@@ -126,6 +129,20 @@ def _latest_checkpoint(run_dir: Path) -> tuple[Path, Path | None, int]:
     return path, stats if stats.exists() else None, steps
 
 
+
+def _residual_base(env_id: str, hyper: dict) -> tuple[ResidualConfig | None, dict | None]:
+    """A residual run's ``ResidualConfig`` and its base WBOSC's fingerprint (``base_fingerprint``) from its
+    hyperparameters; (None, None) for a run that trains no residual."""
+    from nao_kick.controllers.residual import ResidualConfig
+    from nao_kick.controllers.wbosc_kick import base_fingerprint
+
+    env_kwargs = hyper.get("env_kwargs") or {}
+    residual = ResidualConfig(**env_kwargs["residual"]) if isinstance(env_kwargs.get("residual"), dict) else None
+    if residual is None and env_id != "NaoKickResidual-v1":
+        return None, None
+    residual = residual or ResidualConfig()
+    return residual, base_fingerprint(residual.wbosc_config(), env_kwargs.get("timing", "v5"))
+
 def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = None, out: Path | str = "out/runs",
           resume: Path | str | None = None, n_envs: int | None = None, env_id: str | None = None,
           eval_freq: int = 20_000, eval_episodes: int = 10, checkpoint_freq: int = 50_000, progress: bool = True,
@@ -144,8 +161,7 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-    from nao_kick.controllers.residual import ResidualConfig
-    from nao_kick.controllers.wbosc_kick import base_fingerprint, check_base
+    from nao_kick.controllers.wbosc_kick import check_base
     from nao_kick.training.policy_dir import save_policy
 
     if resume is not None:
@@ -156,6 +172,10 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
         algo, env_id = record["algo"], record["env_id"]
         hyper = yaml.safe_load((run_dir / "config.yml").read_text())[env_id]
         seed = record["seed"]
+        residual, base = _residual_base(env_id, hyper)
+        if base is not None and "base" in record:  # before anything is written
+            check_base(record["base"], base, f"training run {run_dir}",
+                       "resume it with the code it was started with, or start a new run")
         if timesteps is not None:  # a longer (or shorter) run than configured
             hyper["n_timesteps"] = int(timesteps)
             (run_dir / "config.yml").write_text(yaml.safe_dump({env_id: hyper}, sort_keys=False))
@@ -188,15 +208,10 @@ def train(config: str | Path = "ppo", seed: int = 0, timesteps: int | None = Non
         torch.set_num_threads(num_threads)
     record = json.loads((run_dir / "run.json").read_text())
     record.update(vec_env=vec_env, num_threads=num_threads)
-    residual = ResidualConfig(**env_kwargs["residual"]) if isinstance(env_kwargs.get("residual"), dict) else None
-    trains_residual = residual is not None or env_id == "NaoKickResidual-v1"
-    if trains_residual:  # the base the residual learns on, fixed when the run starts
-        residual = residual or ResidualConfig()
-        base = base_fingerprint(residual.wbosc_config(), env_kwargs.get("timing", "v5"))
-        if "base" in record:
-            check_base(record["base"], base, f"training run {run_dir}",
-                       "resume it with the code it was started with, or start a new run")
-        record["base"] = base
+    residual, base = _residual_base(env_id, hyper)
+    trains_residual = base is not None
+    if trains_residual:
+        record.setdefault("base", base)  # the base the residual learns on, fixed when the run starts
     write_json_atomic(run_dir / "run.json", record)
     make = functools.partial(make_registered, env_id)
     done_before = _latest_checkpoint(run_dir)[2] if resume is not None else 0
