@@ -274,7 +274,12 @@ def test_the_black_box_feeds_forward_the_measured_speed_blended_with_the_integra
 
 
 def test_the_kick_controller_takes_the_measured_speed_share_of_its_timing_unless_told():
-    from nao_kick.controllers.wbosc_kick import BLACKBOX_MEASURED_SPEED_SHARE, WboscConfig, WboscKickController
+    from nao_kick.controllers.wbosc_kick import (
+        BLACKBOX_MEASURED_SPEED_SHARE,
+        WboscConfig,
+        WboscKickController,
+        base_fingerprint,
+    )
     from nao_kick.env.kick_env import NaoKickEnv
     from nao_kick.robot.timing import TIMING_PRESETS, Timing
 
@@ -287,7 +292,8 @@ def test_the_kick_controller_takes_the_measured_speed_share_of_its_timing_unless
             controller = WboscKickController(spec, WboscConfig(interface_options=options, backend="python"))
             assert controller.interface.alpha == expected
             assert controller._cycle_settings()["drift_correction"] == expected  # what the compiled cycle gets
-            assert controller.fingerprint["interface"]["drift_correction"] == expected
+            fingerprint = base_fingerprint(controller.config, spec.timing)  # what cards and bundles record
+            assert fingerprint["interface"]["drift_correction"] == controller.interface.alpha
 
 
 def test_the_base_fingerprint_records_what_the_controller_computes_from(tmp_path):

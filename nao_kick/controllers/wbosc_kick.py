@@ -326,7 +326,6 @@ class WboscKickController:
         self._ball_index = self._slices["ball_position"].start
         path = calibration_path(self.config, spec.timing)
         self.calibration = KickCalibration.load(path) if path is not None else None
-        self.fingerprint = base_fingerprint(self.config, spec.timing)
         self.search = KickSearch(self.config, self.calibration)
         self.planner = planner if planner is not None else InlinePlanner()
         self.planner.start(self.search)
