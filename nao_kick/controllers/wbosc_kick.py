@@ -233,7 +233,7 @@ def base_fingerprint(config: WboscConfig, timing: str) -> dict:
     """What the WBOSC kick computes from besides its code, JSON-valued: the configuration, the interface's arguments
     at the timing preset ``timing`` (``interface_arguments``), and the SHA-256 of the servo identification and the
     kick calibration it loads. A residual holds only on the base it was trained on: policy cards and robot bundles
-    record this, and what runs them compares it (``fingerprint_differences``)."""
+    record this, and what runs them compares it (``check_base``)."""
     path = calibration_path(config, timing)
     fields = dataclasses.asdict(config)
     del fields["calibration_path"]  # where the file lies is no matter: its hash is recorded
