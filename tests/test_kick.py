@@ -16,11 +16,13 @@ from nao_kick.env.randomization import DomainRandomization
 from nao_kick.env.scenario import KickTask
 from nao_kick.robot import nao_v5 as nao
 
+COM_X = 0.065  # [m] the plans' CoM reference on one leg (the geometry tested here does not depend on it)
+
 
 def _plan(direction=0.2, distance=2.0, ball=(0.27, -0.05)):
     return KickPlan("right", np.array((0.0, -0.05, 0.0)), np.array(ball), direction, distance,
                     np.array((0.0, -0.05, 0.20)), KickTiming(), foot_speed=0.7,
-                    support_xy=np.array((0.0, 0.05)))
+                    support_xy=np.array((0.0, 0.05)), support_com_x=COM_X)
 
 
 def test_foot_trajectory_is_continuous_in_position_and_velocity():
@@ -49,7 +51,7 @@ def test_contact_meets_the_ball_along_the_target_direction_at_the_planned_speed(
 def test_bad_plans_are_rejected(foot, speed, match):
     with pytest.raises(ValueError, match=match):
         KickPlan(foot, np.array((0.0, -0.05, 0.0)), np.array((0.27, -0.05)), 0.0, 2.0, np.array((0.0, -0.05, 0.2)),
-                 KickTiming(), speed, support_xy=np.array((0.0, 0.05)))
+                 KickTiming(), speed, support_xy=np.array((0.0, 0.05)), support_com_x=COM_X)
 
 
 def test_unreachable_balls_are_flagged_and_pulled_into_reach():
@@ -85,7 +87,8 @@ def test_a_foot_that_cannot_meet_the_ball_is_flagged():
     inboard of the ball's centre — beside it at the end of the leg's reach, its corner on the ball 5 cm nearer."""
     def plan(ball_x: float) -> KickPlan:
         return KickPlan("left", np.array((0.0, 0.05, 0.0)), np.array((ball_x, 0.061)), 0.53, 2.0,
-                        np.array((0.05, 0.05, 0.203)), KickTiming(), 1.5, support_xy=np.array((0.0, -0.05)))
+                        np.array((0.05, 0.05, 0.203)), KickTiming(), 1.5, support_xy=np.array((0.0, -0.05)),
+                        support_com_x=COM_X)
 
     assert _plan(ball=(0.27, -0.05)).meets_ball
     assert not plan(0.309).meets_ball and plan(0.26).meets_ball
@@ -126,7 +129,7 @@ def test_planned_kick_foot_stays_clear_of_the_support_foot(direction_deg, ball_y
     support = "left" if foot == "right" else "right"
     def plan_for(foot, support):
         return KickPlan(foot, np.array((*FEET[foot], 0.0)), ball, direction, 2.0, np.array((0.0, FEET[foot][1], 0.2)),
-                        KickTiming(), 0.9, support_xy=FEET[support])
+                        KickTiming(), 0.9, support_xy=FEET[support], support_com_x=COM_X)
 
     plan = plan_for(foot, support)
     if not plan.reachable:  # then the other foot cannot take it either (the robot would have to step)
@@ -151,7 +154,8 @@ def test_balls_at_the_nominal_spots_are_kickable_straight_and_inwards(outward_de
     chosen = choose_foot(ball, math.radians(direction_deg), FEET)
     support = "left" if chosen == "right" else "right"
     plan = KickPlan(chosen, np.array((*FEET[chosen], 0.0)), ball, math.radians(direction_deg), 2.0,
-                    np.array((0.0, FEET[chosen][1], 0.2)), KickTiming(), 0.9, support_xy=FEET[support])
+                    np.array((0.0, FEET[chosen][1], 0.2)), KickTiming(), 0.9, support_xy=FEET[support],
+                    support_com_x=COM_X)
     assert plan.reachable, (chosen, plan.clearance)
 
 
@@ -210,6 +214,7 @@ def test_the_kick_waits_for_the_balls_first_sight_and_then_plans_it_with_a_free_
     ("prediction_horizon_s", -0.01, "prediction_horizon_s"), ("support_cop_margin", 0.04, "support_cop_margin"),
     ("support_cop_margin", -0.06, "support_cop_margin"),
     ("support_cop_margin", float("nan"), "support_cop_margin"),
+    ("strike_com_shift", -0.01, "strike_com_shift"), ("strike_com_shift", 0.035, "strike_com_shift"),
 ])
 def test_bad_wbosc_configurations_name_the_field(field, value, match):
     from nao_kick.controllers.wbosc_kick import WboscConfig
@@ -464,6 +469,42 @@ def test_a_kick_sent_steeply_inwards_is_sent_as_far_inwards_as_the_limit(ball_xy
     env.close()
 
 
+def test_the_strike_moves_the_com_forward_for_a_far_ball_and_back_by_the_end_of_the_recovery():
+    """The CoM on one leg goes ``strike_com_shift`` farther forward for a ball beyond ``STRIKE_COM_FULL`` (none up to
+    ``STRIKE_COM_FROM``, half midway); the plan's hip goes with it (the contact lies that much farther inside the
+    leg's reach), and the CoM reference is back at ``support_com_x`` by the end of the recovery."""
+    from nao_kick.controllers.kick_search import STRIKE_COM_FROM, STRIKE_COM_FULL, PlanRequest
+    from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
+
+    env = NaoKickEnv(ball_obs="oracle", randomize=False, noise="none")
+    obs, _ = env.reset(seed=0)
+    controllers = [WboscKickController(env.robot_spec, WboscConfig(strike_com_shift=s)) for s in (0.02, 0.0)]
+    for controller in controllers:
+        controller.reset(obs)
+    shifted, unshifted = controllers
+    command = np.array((1.0, 0.0, 1.5))
+
+    def plan(controller, offset_x):
+        ball = np.array((nao.KICK_SPOT[0] + offset_x, -nao.KICK_SPOT[1]))
+        return controller.search.plan(PlanRequest(ball, command, foot="right"), controller.pose)[1]
+
+    assert plan(shifted, STRIKE_COM_FROM - 0.01).strike_com_shift == 0.0
+    assert plan(shifted, 0.5 * (STRIKE_COM_FROM + STRIKE_COM_FULL)).strike_com_shift == pytest.approx(0.01)
+    far, far_unshifted = plan(shifted, STRIKE_COM_FULL + 0.005), plan(unshifted, STRIKE_COM_FULL + 0.005)
+    assert far.strike_com_shift == pytest.approx(0.02) and far_unshifted.strike_com_shift == 0.0
+    assert far.reach_margin - far_unshifted.reach_margin == pytest.approx(0.02, abs=0.002)  # a straight kick
+    shifted._set_plan(None, far)
+    support = shifted._feet_start["left"][:2]
+    com_x = shifted.config.support_com_x
+    for t, ahead in ((far.t_lift, com_x + 0.02), (far.t_contact, com_x + 0.02), (far.t_wrapped, com_x + 0.02),
+                     (far.t_recovered, com_x), (far.t_landed, com_x)):
+        assert far.com_ahead(t) == pytest.approx(ahead, abs=1e-12)
+        np.testing.assert_allclose(shifted.com_reference(t)[0], support + np.array((ahead, 0.0)), atol=1e-12)
+    back = [far.com_ahead(t) for t in np.linspace(far.t_wrapped, far.t_recovered, 20)]
+    assert all(np.diff(back) <= 1e-15) and back[10] < com_x + 0.02 - 1e-3
+    env.close()
+
+
 def _inward_reach_setup():
     from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
 
@@ -493,13 +534,13 @@ def test_a_kick_sent_inwards_at_the_end_of_the_legs_reach_turns_outwards_until_i
     command = np.array((math.cos(math.radians(16.0)), -side * math.sin(math.radians(16.0)), 2.0))
     request = PlanRequest(np.array((0.30, side * 0.079)), command, foot=foot)
     plan = controller.search.plan(request, controller.pose)[1]
-    assert plan.reach_margin >= kick_search.INWARD_REACH_MARGIN or (
+    assert kick_search.unshifted_reach_margin(plan) >= kick_search.INWARD_REACH_MARGIN or (
         _inward_deg(controller, plan) <= kick_search.REACH_TURN_DEG + 1e-6)
     assert _inward_deg(controller, plan) < 16.0 - kick_search.DIRECTION_STEP_DEG + 1e-6
     monkeypatch.setattr(kick_search, "INWARD_REACH_MARGIN", -1.0)
     kept = controller.search.plan(request, controller.pose)[1]
     assert _inward_deg(controller, kept) == pytest.approx(16.0, abs=1e-6)
-    assert kept.reach_margin < 0.04  # (the default margin) the commanded kick is met at the end of the reach
+    assert kick_search.unshifted_reach_margin(kept) < 0.04  # (the default margin) met at the end of the reach
 
 
 @pytest.mark.parametrize("reach_turn_deg", [10.0, 12.0])
@@ -521,10 +562,11 @@ def test_a_kick_past_the_inward_limit_at_the_end_of_the_reach_walks_down_from_th
         inward = _inward_deg(controller, plan)
         steps = (kick_search.CRAMPED_TURN_DEG - inward) / kick_search.DIRECTION_STEP_DEG
         assert steps == pytest.approx(round(steps), abs=1e-6) and round(steps) >= 1  # on the walk, below the limit
-        assert plan.reach_margin >= kick_search.INWARD_REACH_MARGIN or inward <= kick_search.REACH_TURN_DEG + 1e-6
+        assert kick_search.unshifted_reach_margin(plan) >= kick_search.INWARD_REACH_MARGIN or (
+            inward <= kick_search.REACH_TURN_DEG + 1e-6)
         before = controller.search._plan_for(controller.pose, ball, -side * math.radians(
             inward + kick_search.DIRECTION_STEP_DEG), 2.0, None, foot, 0.0)[1]  # one step further inwards
-        assert before.reach_margin < kick_search.INWARD_REACH_MARGIN
+        assert kick_search.unshifted_reach_margin(before) < kick_search.INWARD_REACH_MARGIN
         inwards.append(inward)
     assert inwards[0] == pytest.approx(inwards[1], abs=1e-6)
     if reach_turn_deg == 12.0:  # its margin is under 4 cm there: kept only because it is not over the turn

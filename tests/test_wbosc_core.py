@@ -232,12 +232,18 @@ CYCLE_VARIANTS = {"cmm-blackbox": ("v5", False, "oracle", {}),
                                                  {"support_steps": ((0.02, 0.0), (-0.03, 0.0))})}
 
 
+FALLING_TILT_DEG = 25.0  # [deg] torso roll or pitch
+
+
 @needs_core
 @pytest.mark.parametrize("variant", list(CYCLE_VARIANTS))
 def test_compiled_and_python_controllers_command_the_same_kick_through_contact_to_the_end(variant):
     """Both backends read the same observations for a whole episode (randomized robot, nominal noise: the plan
     waits for touchdowns, the feet's contacts change) — the weight shift, the swing, the ball's contact, the
-    put-down and the standing after — and command the same actions."""
+    put-down and the standing after — and command the same actions. Compared while the robot stands (sensed tilt
+    under ``FALLING_TILT_DEG``): the robot without balance falls during the kick (without the torso task it may
+    lean back and fall after the contact), and its solve then turns rounding into actions between the joint
+    limits."""
     timing, stiffness, ball_obs, settings = CYCLE_VARIANTS[variant]
     env = NaoKickEnv(ball_obs=ball_obs, randomize=True, timing=timing, noise="nominal", control_stiffness=stiffness,
                      max_episode_s=4.5)
@@ -248,10 +254,16 @@ def test_compiled_and_python_controllers_command_the_same_kick_through_contact_t
     python.reset(obs)
     mirror.reset(obs)
     worst, steps = 0.0, 0
+    angles = env.robot_spec.observation_layout["torso_angles"]
     while True:
+        standing = np.degrees(np.abs(obs[angles[0]:angles[1]])).max() < FALLING_TILT_DEG
         reference, action = python.act(obs), mirror.act(obs)
         assert action.dtype == np.float32 and action.shape == reference.shape
-        worst = max(worst, float(np.abs(action - reference).max()))
+        if standing:
+            worst = max(worst, float(np.abs(action - reference).max()))
+        else:
+            # only the robot without balance, or without the torso task (it leans back after the contact), falls
+            assert not (python.config.balance_enabled and python.config.torso_gains is not None)
         assert mirror.plan_delay == pytest.approx(python.plan_delay, abs=1e-12)
         obs, _, terminated, truncated, info = env.step(reference)
         steps += 1
@@ -266,9 +278,10 @@ def test_compiled_and_python_controllers_command_the_same_kick_through_contact_t
     env.close()
 
 
-# kicks whose plans cover a support step and a turned kick (ball position [m], direction [rad], distance [m])
+# kicks whose plans cover a support step, a turned kick and the strike's CoM shift of a far ball (ball position [m],
+# direction [rad], distance [m])
 REFERENCE_KICKS = {"straight": ((0.27, -0.055), 0.0, 1.5), "turned": ((0.25, 0.02), -0.35, 1.0),
-                   "turned-after-a-support-step": ((0.27, 0.05), 0.35, 1.0)}
+                   "turned-after-a-support-step": ((0.27, 0.05), 0.35, 1.0), "far-ball": ((0.305, -0.055), 0.0, 1.0)}
 
 
 @needs_core
@@ -281,6 +294,7 @@ def test_compiled_cycle_references_equal_the_python_references(kick):
     ctrl.reset(obs)
     assert (ctrl.step is not None) == kick.endswith("support-step")
     assert (abs(ctrl.plan.direction) > 0.2) == kick.startswith("turned")
+    assert (ctrl.plan.strike_com_shift == pytest.approx(ctrl.config.strike_com_shift)) == (kick == "far-ball")
     sides = ("left", "right")
     phases = set()
     pitched = False

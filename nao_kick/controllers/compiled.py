@@ -139,7 +139,8 @@ def kick_spec(plan: KickPlan) -> tuple:
     """What a ``KickCycle`` needs of a kick plan (its ``set_plan``; layout in kick_cycle.hpp)."""
     return (0 if plan.foot == "left" else 1, plan.t_start, plan.t_lift, plan.t_retracted, plan.t_strike,
             plan.t_through, plan.t_wrapped, plan.t_recovered, plan.t_landed, plan.t_placed, plan.timing.shift,
-            plan.timing.unshift, plan.direction, plan.sole_start, plan.ball_xy, _segments(plan.segments),
+            plan.timing.unshift, plan.direction, plan.support_com_x, plan.strike_com_shift,
+            plan.sole_start, plan.ball_xy, _segments(plan.segments),
             [(seg.t0, seg.t1, seg.coefficients[:, 0]) for seg in plan.pitch_segments])
 
 

@@ -29,7 +29,9 @@ import numpy as np
 from nao_kick.jsonio import write_json_atomic
 
 DEFAULT_SPEEDS = tuple(np.round(np.arange(0.4, 2.01, 0.1), 2))  # [m/s] strike speeds of the grid
-DEFAULT_BALL_OFFSETS = (-0.10, -0.05, 0.0, 0.04)  # [m] ball x offsets from the nominal spot (the scenario's range)
+# [m] ball x offsets from the nominal spot (the scenario's range; 0.02: inside the ramp of the strike's CoM shift,
+# kick_search.STRIKE_COM_FROM…FULL)
+DEFAULT_BALL_OFFSETS = (-0.10, -0.05, 0.0, 0.02, 0.04)
 CALIBRATION_DISTANCE = 2.0  # [m] the command given while calibrating (the strike speed overrides it)
 MIN_TRAVEL_FOR_AIM = 0.3  # [m] kicks shorter than this do not count towards the aim offset
 MAX_FALL_RATE = 0.3  # a strike speed whose estimated fall rate is higher is not planned, nor any faster one

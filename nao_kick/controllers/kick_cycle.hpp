@@ -25,9 +25,9 @@ using Coefficients = Eigen::Matrix<double, 4, 3>;  // rows p0, h·v0, p1, h·v1 
 using SegmentSpec = std::tuple<double, double, Coefficients>;  // (t0, t1, coefficients)
 using PitchSegmentSpec = std::tuple<double, double, Eigen::Vector4d>;  // a 1-D segment (the sole's pitch [rad])
 // compiled.kick_spec: (foot, t_start, t_lift, t_retracted, t_strike, t_through, t_wrapped, t_recovered, t_landed,
-// t_placed, shift, unshift, direction, sole_start, ball_xy, segments, pitch_segments)
+// t_placed, shift, unshift, direction, support_com_x, strike_com_shift, sole_start, ball_xy, segments, pitch_segments)
 using KickSpec = std::tuple<int, double, double, double, double, double, double, double, double, double, double,
-                            double, double, Vec3, Vec2, std::vector<SegmentSpec>, std::vector<PitchSegmentSpec>>;
+                            double, double, double, double, Vec3, Vec2, std::vector<SegmentSpec>, std::vector<PitchSegmentSpec>>;
 // compiled.step_spec: (foot, t_start, t_lift, t_apex, t_landed, t_done, shift, start, end, segments)
 using StepSpec = std::tuple<int, double, double, double, double, double, double, Vec3, Vec3, std::vector<SegmentSpec>>;
 
@@ -84,7 +84,7 @@ struct CycleConfig {
   double ball_radius = 0;  // [m]
   // geometry [m]
   std::array<int, 2> soles{};  // sole frames
-  double support_com_x = 0, crouch = 0, step_com_inward = 0, sole_center_x = 0, sole_center_y_outboard = 0;
+  double crouch = 0, step_com_inward = 0, sole_center_x = 0, sole_center_y_outboard = 0;
   Vec2 sole_half = Vec2::Zero();  // half the sole, less the CoP margin
   std::vector<VectorXd> cop_boxes;  // per sole: (lo_x, lo_y, hi_x, hi_y) [m] of its CoP on one foot, sole frame
                                     // (WboscConfig.support_cop_margin); empty: the CoP is free
@@ -160,6 +160,7 @@ struct Kick {  // the cycle's part of a KickPlan
   FootMotion motion;
   double t_start = 0, t_retracted = 0, t_strike = 0, t_through = 0, t_wrapped = 0, t_recovered = 0, t_landed = 0,
          shift = 0, unshift = 0;
+  double support_com_x = 0, strike_com_shift = 0;  // [m] the CoM reference on one leg (KickPlan.com_ahead)
   Vec2 ball_xy = Vec2::Zero();
   std::vector<PitchSegmentSpec> pitch;  // KickPlan.pitch_segments, over [t_lift, t_recovered)
 
@@ -171,6 +172,10 @@ struct Kick {  // the cycle's part of a KickPlan
     angle = pva(0);
     rate = pva(1);
     acceleration = pva(2);
+  }
+
+  double com_ahead(double t) const {  // KickPlan.com_ahead
+    return support_com_x + strike_com_shift * (1.0 - smoothstep((t - t_wrapped) / (t_recovered - t_wrapped)));
   }
 
   double support_weight(double t) const {  // KickPlan.support_weight
@@ -225,7 +230,7 @@ class KickCycle {
 
   void set_plan(const KickSpec& kick, const std::optional<StepSpec>& step) {
     const auto& [foot, t_start, t_lift, t_retracted, t_strike, t_through, t_wrapped, t_recovered, t_landed, t_placed,
-                 shift, unshift, direction, sole_start, ball_xy, segments, pitch_segments] = kick;
+                 shift, unshift, direction, support_com_x, strike_com_shift, sole_start, ball_xy, segments, pitch_segments] = kick;
     kick_.motion = foot_motion(foot, t_lift, t_placed, sole_start, segments);
     kick_.motion.turns = true;
     kick_.motion.direction = direction;
@@ -241,6 +246,8 @@ class KickCycle {
     kick_.t_landed = t_landed;
     kick_.shift = shift;
     kick_.unshift = unshift;
+    kick_.support_com_x = support_com_x;
+    kick_.strike_com_shift = strike_com_shift;
     kick_.ball_xy = ball_xy;
     kick_.pitch = pitch_segments;
     step_.reset();
@@ -265,7 +272,7 @@ class KickCycle {
       r.com_xy = middle + weight * (step_com_xy(r.feet, kick_foot) - middle);
       r.crouch = weight;
     } else {
-      const Vec2 center = r.feet[r.stance] + Vec2(c_.support_com_x, 0.0);
+      const Vec2 center = r.feet[r.stance] + Vec2(kick_.com_ahead(t), 0.0);
       const Vec2 start = step_ ? step_com_xy(r.feet, kick_foot) : middle;
       const double weight = kick_.support_weight(t);
       r.crouch = step_ && t < kick_.motion.t_lift ? 1.0 : weight;

@@ -110,16 +110,20 @@ class KickPlan:
     and yaw; ``phase(t)`` names the phase; ``single_support(t)`` says whether the kick foot is off the ground.
     Times [s] count from the kick command; the kick starts at ``t_start`` (later after a support step).
     ``keep_clear=False``: the path is not pushed outboard to keep the feet apart (``clearance`` is measured, and
-    ``reachable`` may be False) — for a plan that only waits and is replaced before it starts."""
+    ``reachable`` may be False) — for a plan that only waits and is replaced before it starts.
+    ``support_com_x`` [m]: the CoM reference on one leg, ahead of the support sole frame; ``strike_com_shift`` [m] more
+    until the wrap-up ends (``com_ahead``; ``hip`` is where the hip stands then)."""
 
     def __init__(self, foot: str, sole_start: np.ndarray, ball_xy: np.ndarray, direction: float, distance: float,
                  hip: np.ndarray, timing: KickTiming, foot_speed: float, support_xy: np.ndarray,
-                 t_start: float = 0.0, keep_clear: bool = True) -> None:
+                 t_start: float = 0.0, keep_clear: bool = True, *, support_com_x: float,
+                 strike_com_shift: float = 0.0) -> None:
         if foot not in ("left", "right"):
             raise ValueError(f"foot must be 'left' or 'right', got {foot!r}")
         if not foot_speed > 0:
             raise ValueError(f"foot_speed must be > 0 m/s, got {foot_speed}")
         self.foot, self.timing, self.t_start = foot, timing, t_start
+        self.support_com_x, self.strike_com_shift = support_com_x, strike_com_shift
         self.sole_start = sole_start.copy()
         self.direction, self.distance = direction, distance
         self.ball_xy = ball_xy.copy()
@@ -287,6 +291,12 @@ class KickPlan:
         if t < self.t_placed:
             return 1.0
         return 1.0 - smoothstep((t - self.t_placed) / self.timing.unshift)
+
+    def com_ahead(self, t: float) -> float:
+        """How far [m] ahead of the support sole frame the CoM reference on one leg lies at t [s]: ``support_com_x`` +
+        ``strike_com_shift`` until the wrap-up ends, back to ``support_com_x`` by the end of the recovery."""
+        back = smoothstep((t - self.t_wrapped) / (self.t_recovered - self.t_wrapped))
+        return self.support_com_x + self.strike_com_shift * (1.0 - back)
 
     def com_reference(self, t: float, support_xy: np.ndarray, start_xy: np.ndarray,
                       end_xy: np.ndarray) -> np.ndarray:

@@ -58,6 +58,22 @@ WIDE_BALL_Y = 0.02
 # kick turns outwards, in DIRECTION_STEP_DEG steps, until it is not cramped.
 REACH_TURN_DEG = 10.0
 INWARD_REACH_MARGIN = 0.04
+# For a ball beyond the nominal spot the CoM goes farther forward on one leg for the strike (WboscConfig.
+# strike_com_shift, reached at STRIKE_COM_FULL [m] from the nominal spot, none up to STRIKE_COM_FROM, linear between):
+# the hip goes with it and the kick leg meets the ball nearer under the hip, where the thigh still swings — farther
+# out the knee's extension alone drives the foot and the ball left at the foot's speed instead of 1.4 × it (noise
+# none, seed 5024: ball 1.43 m/s from a sole at 1.44 m/s; 3 cm nearer, 1.93 from 1.42). The CoM is back at
+# support_com_x by the end of the recovery (held forward through the put-down and the shift back, the randomized
+# robot fell in 3.5 % of v1's default kicks against 0.5 %). Tuning seeds 5000–5399 (wbosc-cmm, recalibrated each
+# time): 0.02 m from −0.01 to 0.03 gives success 71.75 → 78.5 % at noise none, v5 (falls 0 → 0), 52.75 → 59.75 % at
+# v1's defaults (falls 0.5 → 0.75 %); at v6 45.5 → 48 % (falls 0.5 → 0.25 %) and 44.75 → 50.5 % (1.75 → 2 %).
+# 0.025 m, or the ramp from −0.02 to 0.02, gave 56.25 / 55.25 % at v1's defaults (v5), falls 1.5 %; held through
+# the put-down (not back by the end of the recovery) 0.025 m fell in 6 % at noise none. An inward kick's reach
+# (REACH_TURN_DEG) counts from the hip without the shift: with it, 4 of the 400 noise-none kicks at v6 fell (far,
+# outboard, 21–30° off straight), 1 without (v1's defaults at v6: 12 → 8 falls, success 49.5 → 50.5 %; at v5 78.75
+# → 78.5 % and 59.75 → 59.75 %).
+STRIKE_COM_FROM = -0.01
+STRIKE_COM_FULL = 0.03
 WAITING_START = 1.0e4  # [s] the start of a kick planned before the ball was seen (it waits: re-planned at sight)
 LOOK_SPOT = (nao.KICK_SPOT[0] - 0.03, 0.0)  # [m] where the robot looks for the ball before it has seen it
 
@@ -132,7 +148,7 @@ class KickSearch:
             end of the leg's reach (the leg stretched across rolls the sole)."""
             inward = inward_deg(plan)
             return inward > inward_limit(step, plan.foot) + 1e-9 or (
-                inward > REACH_TURN_DEG + 1e-9 and plan.reach_margin < INWARD_REACH_MARGIN)
+                inward > REACH_TURN_DEG + 1e-9 and unshifted_reach_margin(plan) < INWARD_REACH_MARGIN)
 
         def inward_deg(plan: KickPlan) -> float:
             """How far [deg] the ball is sent inwards of straight (towards the support foot's side)."""
@@ -185,6 +201,12 @@ class KickSearch:
         return None, self._plan_for(pose, np.array(LOOK_SPOT), math.atan2(sin_d, cos_d), float(distance), None, None,
                                     WAITING_START, waiting=True)[1]
 
+    def strike_com_shift(self, ball_offset: float) -> float:
+        """How much farther forward [m] than ``support_com_x`` the CoM goes on one leg for the strike of a ball
+        ``ball_offset`` [m] ahead of the nominal spot (after any support step)."""
+        ramp = (ball_offset - STRIKE_COM_FROM) / (STRIKE_COM_FULL - STRIKE_COM_FROM)
+        return self.config.strike_com_shift * min(max(ramp, 0.0), 1.0)
+
     def aim_deg(self, foot: str) -> float:
         """The aim correction [deg] the plans of ``foot`` carry (the kick aims this much off the command)."""
         return self.calibration.aim_offset_deg(foot) if self.config.aim_correction else 0.0
@@ -212,13 +234,23 @@ class KickSearch:
         speed = min(self.config.strike_speed if self.config.strike_speed is not None
                     else self.calibration.strike_speed(distance, ball_offset), max_speed)
         direction -= math.radians(self.aim_deg(foot))
-        hip = pose.hips_on_one_leg[foot] + np.array((*shift, 0.0))  # the hip follows the support foot
+        com_shift = self.strike_com_shift(ball_offset)
+        # the hip follows the support foot and the CoM
+        hip = pose.hips_on_one_leg[foot] + np.array((shift[0] + com_shift, shift[1], 0.0))
         plan = KickPlan(foot, pose.feet[foot], ball, direction, distance, hip, self.config.timing, speed,
-                        feet[support] + shift, t_start=t_start if step is None else step.t_done, keep_clear=not waiting)
+                        feet[support] + shift, t_start=t_start if step is None else step.t_done, keep_clear=not waiting,
+                        support_com_x=self.config.support_com_x, strike_com_shift=com_shift)
         if waiting:
             return step, plan, math.nan
         strongest = math.inf if self.calibration is None else self.calibration.max_distance(ball_offset)
         return step, plan, strongest
+
+
+def unshifted_reach_margin(plan: KickPlan) -> float:
+    """How far [m] the plan's contact lies inside the leg's reach from the hip without the strike's CoM shift
+    (``KickPlan.reach_margin`` less the shift: exact for a straight kick; the shift moves the hip forward, not
+    across)."""
+    return plan.reach_margin - plan.strike_com_shift
 
 
 def other_foot(foot: str) -> str:

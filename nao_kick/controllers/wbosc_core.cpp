@@ -103,7 +103,6 @@ PYBIND11_MODULE(_wbosc_core, m) {
       .def_readwrite("head_upper", &CycleConfig::head_upper)
       .def_readwrite("ball_radius", &CycleConfig::ball_radius)
       .def_readwrite("soles", &CycleConfig::soles)
-      .def_readwrite("support_com_x", &CycleConfig::support_com_x)
       .def_readwrite("cop_boxes", &CycleConfig::cop_boxes)
       .def_readwrite("crouch", &CycleConfig::crouch)
       .def_readwrite("step_com_inward", &CycleConfig::step_com_inward)

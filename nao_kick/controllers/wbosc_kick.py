@@ -83,6 +83,9 @@ CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip giv
 # 2.5 % both; noise none: 45.5 % [39, 52] against 35 %, no fall). Capture-point balance fell in 30 % of those kicks
 # with the 0.5 s shift (16 % with 0.8 s): it keeps 0.8 s and takes the shorter lift and swing (falls 13.5 %).
 KICK_TIMINGS = {"cmm": KickTiming(shift=0.5), "cp": KickTiming()}
+# the strike's CoM shift for a far ball (WboscConfig.strike_com_shift) [m]: wbosc-cp, its calibration measured with
+# 0.02 m, fell in 50–100 % of the kicks from 2 and 4 cm beyond the nominal spot at every strike speed (0–33 % without)
+STRIKE_COM_SHIFTS = {"cmm": 0.02, "cp": 0.0}
 
 
 @dataclass
@@ -121,6 +124,9 @@ class WboscConfig:
     # steps
     support_com_x: float = 0.065  # [m] CoM reference ahead of the support ankle on one leg: far forward in the
     # sole (it ends at 0.11 m), so the hip moves forward and gives the kick leg reach
+    strike_com_shift: float | None = None  # [m] farther forward for the strike of a ball beyond the nominal spot, back
+    # by the end of the recovery (kick_search.STRIKE_COM_FROM/FULL: where it starts and is whole); 0: never; None: its
+    # balance controller's (STRIKE_COM_SHIFTS)
     strike_speed: float | None = None  # [m/s] fixed strike speed; None: from the kick calibration
     aim_correction: bool = True  # aim against the calibration's mean direction offset of the kick foot
     calibration_path: str | None = None  # None: the shipped calibration of this balance controller
@@ -165,6 +171,8 @@ class WboscConfig:
             raise ValueError(f"balance must be one of {sorted(BALANCE_CONTROLLERS)}, got {self.balance!r}")
         if self.timing is None:
             object.__setattr__(self, "timing", KICK_TIMINGS[self.balance])
+        if self.strike_com_shift is None:
+            object.__setattr__(self, "strike_com_shift", STRIKE_COM_SHIFTS[self.balance])
         if self.backend not in ("auto", "compiled", "python"):
             raise ValueError(f"backend must be 'auto', 'compiled' or 'python', got {self.backend!r}")
         if not abs(self.torso_lean) <= MAX_TORSO_LEAN:
@@ -197,6 +205,9 @@ class WboscConfig:
         if not sole_back + SUPPORT_MARGIN <= self.support_com_x <= sole_front - SUPPORT_MARGIN:
             raise ValueError(f"support_com_x must lie inside the sole ({sole_back + SUPPORT_MARGIN:.3f}…"
                              f"{sole_front - SUPPORT_MARGIN:.3f} m), got {self.support_com_x}")
+        if not 0.0 <= self.strike_com_shift <= sole_front - SUPPORT_MARGIN - self.support_com_x:
+            raise ValueError(f"strike_com_shift must be ≥ 0 and keep support_com_x + it inside the sole (≤ "
+                             f"{sole_front - SUPPORT_MARGIN:.3f} m), got {self.strike_com_shift}")
 
 
 INTERFACES = {"blackbox": BlackBoxInterface, "integration": IntegrationInterface}  # WboscConfig.interface
@@ -363,7 +374,7 @@ class WboscKickController:
                 "camera_frame": self._gaze_camera, "head_joints": self._head, "head_q": self._head_q.tolist(),
                 "head_lower": self._head_limits[0], "head_upper": self._head_limits[1],
                 "ball_radius": nao.BALL_RADIUS, "soles": [self.soles["left"], self.soles["right"]],
-                "support_com_x": c.support_com_x, "crouch": CROUCH, "step_com_inward": STEP_COM_INWARD,
+                "crouch": CROUCH, "step_com_inward": STEP_COM_INWARD,
                 "sole_center_x": nao.SOLE_CENTER_X, "sole_center_y_outboard": nao.SOLE_CENTER_Y_OUTBOARD,
                 "sole_half": _SOLE_HALF, "cop_boxes": self._cop_boxes(),
                 "integration": isinstance(i, IntegrationInterface), "drift_correction": i.alpha, **integration,
@@ -707,7 +718,7 @@ class WboscKickController:
         if step is not None and t < step.t_done:
             weight = step.support_weight(t)
             return middle + weight * (self._step_com_xy(feet, plan.foot) - middle), weight
-        center = feet[self._stance_foot(t)] + np.array((self.config.support_com_x, 0.0))
+        center = feet[self._stance_foot(t)] + np.array((plan.com_ahead(t), 0.0))
         start = middle if step is None else self._step_com_xy(feet, plan.foot)
         crouch = 1.0 if step is not None and t < plan.t_lift else plan.support_weight(t)
         return plan.com_reference(t, center, start, middle), crouch
