@@ -20,6 +20,7 @@ CONTRACT_FORMAT = "nao-kick-bundle"
 CONTRACT_VERSION = 2  # 2: the base WBOSC's fingerprint ("base") replaces its configuration and hashes
 ONNX_FILE = "residual.onnx"
 NUMPY_FILE = "residual.npz"
+ONNX_INPUT, ONNX_OUTPUT = "observation", "residual"  # the network's tensors (export.py names them)
 
 
 class NumpyResidual:
@@ -49,7 +50,9 @@ class NumpyResidual:
 
 
 class OnnxResidual:
-    """The exported network on ONNX Runtime (one thread: the control cycle's core)."""
+    """The exported network on ONNX Runtime (one thread: the control cycle's core). One observation of the
+    network's size runs on input and output buffers bound once (an ``IOBinding``: no tensors made per call, about
+    half of ``run``'s overhead); anything else (a batch) through ``run``."""
 
     def __init__(self, path: Path | str) -> None:
         import onnxruntime as ort
@@ -57,11 +60,20 @@ class OnnxResidual:
         options = ort.SessionOptions()
         options.intra_op_num_threads = options.inter_op_num_threads = 1
         self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        (_, size), (_, actions) = self.session.get_inputs()[0].shape, self.session.get_outputs()[0].shape
+        self._input, self._output = np.zeros((1, size), np.float32), np.zeros((1, actions), np.float32)
+        self._binding = self.session.io_binding()
+        self._binding.bind_cpu_input(ONNX_INPUT, self._input)
+        self._binding.bind_output(ONNX_OUTPUT, "cpu", 0, np.float32, self._output.shape, self._output.ctypes.data)
 
     def __call__(self, z: np.ndarray) -> np.ndarray:
         x = np.asarray(z, np.float32)
+        if x.shape == self._input.shape[1:]:
+            self._input[0] = x
+            self.session.run_with_iobinding(self._binding)
+            return self._output[0].copy()
         batch = x.reshape(1, -1) if x.ndim == 1 else x
-        out = self.session.run(None, {"observation": batch})[0]
+        out = self.session.run(None, {ONNX_INPUT: batch})[0]
         return out[0] if x.ndim == 1 else out
 
 

@@ -27,7 +27,15 @@ from torch import nn
 
 from nao_kick.controllers.residual import frame_size
 from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, base_fingerprint, check_base
-from nao_kick.deploy.bundle import CONTRACT_FILE, CONTRACT_FORMAT, CONTRACT_VERSION, NUMPY_FILE, ONNX_FILE
+from nao_kick.deploy.bundle import (
+    CONTRACT_FILE,
+    CONTRACT_FORMAT,
+    CONTRACT_VERSION,
+    NUMPY_FILE,
+    ONNX_FILE,
+    ONNX_INPUT,
+    ONNX_OUTPUT,
+)
 from nao_kick.eval.provenance import git_commit, package_versions
 from nao_kick.robot.lola import LOLA_JOINTS
 from nao_kick.robot.timing import timing_preset
@@ -104,9 +112,9 @@ def export_bundle(policy_dir: Path | str, out_dir: Path | str) -> Path:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with torch.no_grad():
-        torch.onnx.export(module, (torch.zeros(1, size),), str(out / ONNX_FILE), input_names=["observation"],
-                          output_names=["residual"], opset_version=OPSET, dynamo=False,
-                          dynamic_axes={"observation": {0: "batch"}, "residual": {0: "batch"}})
+        torch.onnx.export(module, (torch.zeros(1, size),), str(out / ONNX_FILE), input_names=[ONNX_INPUT],
+                          output_names=[ONNX_OUTPUT], opset_version=OPSET, dynamo=False,
+                          dynamic_axes={ONNX_INPUT: {0: "batch"}, ONNX_OUTPUT: {0: "batch"}})
     onnx.checker.check_model(onnx.load(str(out / ONNX_FILE)))
     ops, arrays = _numpy_layers(layers)
     np.savez(out / NUMPY_FILE, mean=np.asarray(mean, np.float64), std=np.asarray(std, np.float64),
