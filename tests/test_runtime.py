@@ -221,6 +221,17 @@ def test_the_fast_packet_parse_keeps_the_checked_parse_episode(episode):
     assert (fast is not None) is (abs(episode) <= 2**53)
 
 
+@pytest.mark.parametrize("chest", [(0.0, 1.0, 0.0), (1.0, 1.0, 0.0)])
+def test_the_command_packet_is_the_msgpack_map(chest):
+    """``pack_command`` packs its constant keys once: its bytes are those of its whole map packed at once."""
+    from nao_kick.deploy.lola import _COMMAND_TAIL, pack_command
+
+    position, stiffness = np.linspace(-2.0, 2.0, 25), np.linspace(0.0, 1.0, 25)
+    whole = {"Position": position.astype(np.float32).tolist(), "Stiffness": stiffness.astype(np.float32).tolist(),
+             **_COMMAND_TAIL, "Chest": list(chest)}
+    assert pack_command(position, stiffness, chest) == msgpack.packb(whole, use_single_float=True)
+
+
 _FUZZ_RUNTIME: dict = {}
 
 

@@ -35,6 +35,13 @@ _EXACT_INT = 2**53  # |Episode| up to this converts to float64 and back exactly 
 LED_LENGTHS = {"Chest": 3, "LEar": 10, "REar": 10, "LEye": 24, "REye": 24, "LFoot": 3, "RFoot": 3, "Skull": 12}
 # a command packet's keys after Position and Stiffness, in order: the LEDs off (the chest's set per cycle), Sonar on
 _COMMAND_TAIL = {**{key: (0.0,) * length for key, length in LED_LENGTHS.items()}, "Sonar": (True, True)}
+_PACKER = msgpack.Packer(use_single_float=True)
+# pack_command's map packed in pieces: its header and the Position key, the Stiffness key, the Chest key (the chest
+# LED is the first of the tail), the rest of the tail
+_COMMAND_HEAD = _PACKER.pack_map_header(2 + len(_COMMAND_TAIL)) + _PACKER.pack("Position")
+_STIFFNESS_KEY, _CHEST_KEY = _PACKER.pack("Stiffness"), _PACKER.pack("Chest")
+_COMMAND_LEDS = b"".join(_PACKER.pack(key) + _PACKER.pack(value) for key, value in _COMMAND_TAIL.items()
+                         if key != "Chest")
 
 
 class MalformedPacketError(ValueError):
@@ -100,11 +107,9 @@ def _parse_plain(data: dict) -> SensorFrame | None:
     if EPISODE_KEY in data and not (type(episode) is list and len(episode) == 1 and type(episode[0]) is int
                                     and abs(episode[0]) <= _EXACT_INT):
         return None
-    if set(map(type, values)) != {float}:
-        return None
-    array = np.array(values)
-    if not np.isfinite(array).all():
-        return None
+    if set(map(type, values)) != {float} or not math.isfinite(sum(values)):  # a NaN or ±inf makes the sum one
+        return None  # (so does an overflow of finite values: the checked path takes those)
+    array = np.fromiter(values, np.float64, len(values))
     ball, command = (array[optional[key]] if key in optional else None for key in (BALL_KEY, COMMAND_KEY))
     chest = TOUCH_KEY in optional and bool(array[optional[TOUCH_KEY].start + CHEST_BUTTON] >= 0.5)
     return SensorFrame(array[:PACKET_SIZE], chest, ball, command, None if episode is None else episode[0])
@@ -140,12 +145,12 @@ def decode(raw: bytes) -> object:
 
 def pack_command(position: np.ndarray, stiffness: np.ndarray, chest_rgb: tuple[float, float, float]) -> bytes:
     """The command packet: ``Position`` [rad] and ``Stiffness`` [0, 1] (25, LoLA order) as float32, the chest LED
-    showing the runtime's state, the other LEDs off, ``Sonar`` on."""
-    f32 = np.float32
-    out = {"Position": np.asarray(position, f32).tolist(), "Stiffness": np.asarray(stiffness, f32).tolist(),
-           **_COMMAND_TAIL}
-    out["Chest"] = [float(c) for c in chest_rgb]
-    return msgpack.packb(out, use_single_float=True)
+    showing the runtime's state, the other LEDs off, ``Sonar`` on — the bytes of ``msgpack.packb`` of that map
+    (``use_single_float``), its constant keys and values packed once."""
+    f32, pack = np.float32, _PACKER.pack
+    return b"".join((_COMMAND_HEAD, pack(np.asarray(position, f32).tolist()), _STIFFNESS_KEY,
+                     pack(np.asarray(stiffness, f32).tolist()), _CHEST_KEY, pack([float(c) for c in chest_rgb]),
+                     _COMMAND_LEDS))
 
 
 def pack_sensors(packet: np.ndarray, stiffness: np.ndarray, chest_button: bool = False,
