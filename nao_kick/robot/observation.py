@@ -48,7 +48,11 @@ class ObservationBuilder:
         self._last_encoder = packet[:n]
         i = 2 * n + PACKET_SIZE - n
         obs[2 * n:i] = packet[n:]  # gyroscope, accelerometer, torso angles, FSR: the packet's order
-        na = prev_action.size
-        obs[i:i + na] = prev_action
-        obs[i + na:] = (*ball_position, *ball_velocity, float(ball_visible), *command, time)
+        i_ball = i + prev_action.size
+        obs[i:i_ball] = prev_action
+        obs[i_ball:i_ball + 2] = ball_position  # slice by slice: a tuple of their items costs twice as much
+        obs[i_ball + 2:i_ball + 4] = ball_velocity
+        obs[i_ball + 4] = float(ball_visible)
+        obs[i_ball + 5:i_ball + 8] = command
+        obs[i_ball + 8] = time
         return obs
