@@ -11,7 +11,6 @@ Robot side: numpy only; the policy is any callable (``nao_kick.training.policy_d
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -62,9 +61,13 @@ class ResidualKick:
             raise ValueError("the residual acts on joint targets only: build the env without control_stiffness")
         self.spec, self.config, self.policy = spec, config or ResidualConfig(), policy
         self.base = WboscKickController(spec, self.config.wbosc_config(), planner)
-        self.observation_size = frame_size(spec) * self.config.history
+        size = frame_size(spec)
+        self.observation_size = size * self.config.history
         self._time_index = spec.observation_layout["time"][0]
-        self._frames: deque[np.ndarray] = deque(maxlen=self.config.history)
+        self._obs_size = size - NUM_LOLA_JOINTS - len(PLAN_FEATURES)
+        # the residual observation's frames, oldest first (float32: the frames as the policy sees them)
+        self._history = np.zeros((self.config.history, size), np.float32)
+        self._filled = False  # whether the history holds this episode's frames
         self._q_base = np.zeros(NUM_LOLA_JOINTS)
         self._base_action = np.zeros(NUM_LOLA_JOINTS, np.float32)
 
@@ -85,17 +88,28 @@ class ResidualKick:
     def reset(self, obs: np.ndarray) -> None:
         """A new episode from its first observation (then ``observe`` or ``act`` it, as every later one)."""
         self.base.reset(obs)
-        self._frames.clear()
+        self._filled = False
 
     def observe(self, obs: np.ndarray) -> np.ndarray:
         """Run the WBOSC on ``obs`` (once per control cycle) and return the residual observation (after a reset
         the history is filled with the first frame)."""
-        frame = self._frame(obs, self.base.act(obs))
-        self._frames.extend([frame] * (self.config.history if not self._frames else 1))
+        self._base_action = self.base.act(obs)
+        self._q_base = action_to_targets(np.asarray(self._base_action[:NUM_LOLA_JOINTS], dtype=np.float64))
+        plan = self.base.plan_features(float(obs[self._time_index]))
+        history, n = self._history, self._obs_size
+        if self._filled:
+            history[:-1] = history[1:]  # one frame older
+        history[-1, :n] = obs
+        history[-1, n:n + NUM_LOLA_JOINTS] = self._q_base
+        history[-1, n + NUM_LOLA_JOINTS:] = plan
+        if not self._filled:
+            history[:-1] = history[-1]
+            self._filled = True
         return self.residual_observation()
 
     def residual_observation(self) -> np.ndarray:
-        return np.concatenate(self._frames).astype(np.float32)
+        """The last ``observe``'s residual observation (float32, a copy)."""
+        return self._history.flatten()
 
     def command(self, residual: np.ndarray) -> np.ndarray:
         """The env action for this cycle: q_base + scale · residual (clipped to [−1, 1] and the joint limits)."""
@@ -110,9 +124,3 @@ class ResidualKick:
         """The Controller interface: observe, ask the policy, command."""
         z = self.observe(obs)
         return self.command(np.zeros(NUM_LOLA_JOINTS) if self.policy is None else self.policy(z))
-
-    def _frame(self, obs: np.ndarray, base_action: np.ndarray) -> np.ndarray:
-        self._base_action = base_action
-        self._q_base = action_to_targets(np.asarray(base_action[:NUM_LOLA_JOINTS], dtype=np.float64))
-        t = float(obs[self._time_index])
-        return np.concatenate((np.asarray(obs, dtype=np.float64), self._q_base, self.base.plan_features(t)))
