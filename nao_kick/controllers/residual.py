@@ -18,7 +18,7 @@ import numpy as np
 
 from nao_kick.controllers.planning import Planner
 from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, WboscConfig, WboscKickController
-from nao_kick.robot.action import LOWER, UPPER, action_to_targets, clamp, targets_to_action
+from nao_kick.robot.action import action_to_targets, clamp, targets_to_action
 from nao_kick.robot.lola import NUM_LOLA_JOINTS
 from nao_kick.robot.spec import RobotSpec
 
@@ -116,9 +116,11 @@ class ResidualKick:
         a = clamp(np.asarray(residual, dtype=np.float64), -1.0, 1.0)
         if a.shape != (NUM_LOLA_JOINTS,):
             raise ValueError(f"a residual has {NUM_LOLA_JOINTS} joint entries, got shape {a.shape}")
-        q = clamp(self._q_base + self.config.scale_rad * a, LOWER, UPPER)
-        # a joint without a correction keeps the WBOSC's command bit for bit
-        return np.where(a == 0.0, self._base_action[:NUM_LOLA_JOINTS], targets_to_action(q)).astype(np.float32)
+        # targets_to_action clips to the joint limits; a joint without a correction keeps the WBOSC's command bit
+        # for bit
+        action = targets_to_action(self._q_base + self.config.scale_rad * a).astype(np.float32)
+        np.copyto(action, self._base_action[:NUM_LOLA_JOINTS], where=a == 0.0)
+        return action
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The Controller interface: observe, ask the policy, command."""

@@ -35,7 +35,7 @@ def action_to_targets(action: np.ndarray) -> np.ndarray:
 def targets_to_action(q_target: np.ndarray) -> np.ndarray:
     """The normalized action whose targets are ``q_target`` [rad] (clipped to the joint limits)."""
     d = clamp(q_target, LOWER, UPPER) - HOME
-    return np.where(d >= 0.0, d / _SPAN_UP, d / _SPAN_DOWN)
+    return d / np.where(d >= 0.0, _SPAN_UP, _SPAN_DOWN)
 
 
 def action_to_stiffness(action: np.ndarray) -> np.ndarray:
