@@ -111,7 +111,7 @@ def _parse_plain(data: dict) -> SensorFrame | None:
         return None  # (so does an overflow of finite values: the checked path takes those)
     array = np.fromiter(values, np.float64, len(values))
     ball, command = (array[optional[key]] if key in optional else None for key in (BALL_KEY, COMMAND_KEY))
-    chest = TOUCH_KEY in optional and bool(array[optional[TOUCH_KEY].start + CHEST_BUTTON] >= 0.5)
+    chest = TOUCH_KEY in optional and values[optional[TOUCH_KEY].start + CHEST_BUTTON] >= 0.5
     return SensorFrame(array[:PACKET_SIZE], chest, ball, command, None if episode is None else episode[0])
 
 

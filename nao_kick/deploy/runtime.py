@@ -56,6 +56,7 @@ PROTECTIVE_STIFFNESS = 0.25
 PROTECTIVE_POSE = {**nao.HOME_POSE, "HeadPitch": 0.4, "LShoulderPitch": 0.3, "RShoulderPitch": 0.3,
                    "LElbowRoll": -1.2, "RElbowRoll": 1.2, "LHipPitch": -0.9, "RHipPitch": -0.9,
                    "LKneePitch": 1.6, "RKneePitch": 1.6, "LAnklePitch": -0.7, "RAnklePitch": -0.7}
+_ENCODED = (bytes, bytearray)  # what cycle decodes (else it takes a decoded map)
 LED = {"RAMP": (0.0, 0.0, 1.0), "KICK": (0.0, 1.0, 0.0), "FALLEN": (1.0, 0.0, 0.0), "STOP": (1.0, 1.0, 0.0),
        "OFF": (0.0, 0.0, 0.0)}
 
@@ -148,7 +149,7 @@ class KickRuntime:
         """One packet in (bytes or an already decoded map), one command packet out; never raises on bad input."""
         start = time.perf_counter()
         try:
-            frame = parse_sensors(decode(raw) if isinstance(raw, bytes | bytearray) else raw)
+            frame = parse_sensors(decode(raw) if isinstance(raw, _ENCODED) else raw)
         except MalformedPacketError:
             frame = None
             self.stats.malformed += 1
@@ -176,7 +177,7 @@ class KickRuntime:
             return hold, self._stiffness if self._measured is not None else np.zeros(NUM_LOLA_JOINTS)
         packet = frame.packet
         self._measured = packet[:NUM_LOLA_JOINTS].copy()
-        roll, pitch = packet[NUM_LOLA_JOINTS + 6:NUM_LOLA_JOINTS + 8]
+        roll, pitch = packet[NUM_LOLA_JOINTS + 6:NUM_LOLA_JOINTS + 8].tolist()  # Python floats: cheaper to compare
         if frame.chest_button and self.mode != "STOP":
             self._enter("STOP")
         elif self.mode in ("RAMP", "KICK") and max(abs(roll), abs(pitch)) > FALL_ANGLE:
