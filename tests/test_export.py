@@ -70,8 +70,11 @@ def test_onnx_and_numpy_equal_the_sb3_policy_on_recorded_observations(exported):
     onnx_out = bundle.residual("onnx")(observations)
     numpy_residual = bundle.residual("numpy")
     numpy_out = np.array([numpy_residual(z) for z in observations])  # one at a time, as on the robot
+    onnx_residual = bundle.residual("onnx")
+    onnx_one = np.array([onnx_residual(z) for z in observations])  # one at a time: the buffers bound once
     assert onnx_out.dtype == np.float32 and onnx_out.shape == reference.shape
     assert np.abs(onnx_out - reference).max() <= 1e-5
+    assert np.abs(onnx_one - reference).max() <= 1e-5
     assert np.abs(numpy_out - reference).max() <= 1e-5
 
 

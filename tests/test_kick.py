@@ -11,6 +11,7 @@ import pytest
 from nao_kick.controllers import CONTROLLERS, make_controller
 from nao_kick.controllers import kick_planner as kp
 from nao_kick.controllers.kick_planner import TOE_X, KickPlan, KickTiming, choose_foot, sole_footprint
+from nao_kick.controllers.support_step import StepTiming
 from nao_kick.env.kick_env import NaoKickEnv
 from nao_kick.env.randomization import DomainRandomization
 from nao_kick.env.scenario import KickTask
@@ -214,7 +215,9 @@ def test_the_kick_waits_for_the_balls_first_sight_and_then_plans_it_with_a_free_
     ("prediction_horizon_s", -0.01, "prediction_horizon_s"), ("support_cop_margin", 0.04, "support_cop_margin"),
     ("support_cop_margin", -0.06, "support_cop_margin"),
     ("support_cop_margin", float("nan"), "support_cop_margin"),
-    ("strike_com_shift", -0.01, "strike_com_shift"), ("strike_com_shift", 0.035, "strike_com_shift"),
+    ("strike_com_shift", -0.01, "strike_com_shift"), ("strike_com_shift", 0.035, r"in \[0, 0\.030\] m"),
+    ("timing", KickTiming(recover=0.0), "timing.recover"), ("timing", KickTiming(shift=math.nan), "timing.shift"),
+    ("step_timing", StepTiming(place=-0.1), "step_timing.place"),
 ])
 def test_bad_wbosc_configurations_name_the_field(field, value, match):
     from nao_kick.controllers.wbosc_kick import WboscConfig

@@ -4,6 +4,7 @@ residual env's observation and reward, and policy folders (save, load, run as an
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import shutil
 
@@ -84,6 +85,29 @@ def test_a_correction_moves_only_its_joint_by_its_scale_in_radians_within_the_li
     assert np.all(action_to_targets(far.astype(float)) <= UPPER + 1e-9)
     with pytest.raises(ValueError, match="25 joint entries"):
         kick.command(np.zeros(24))
+
+
+def test_the_history_moves_one_frame_a_cycle_and_starts_again_at_a_reset():
+    env = NaoKickEnv(**CONDITIONS)
+    kick = ResidualKick(env.robot_spec, ResidualConfig(history=3))
+    frame = frame_size(env.robot_spec)
+    obs, _ = env.reset(seed=0)
+    kick.reset(obs)
+    with pytest.raises(RuntimeError, match="observe"):
+        kick.residual_observation()
+    frames = [kick.observe(obs).reshape(3, frame)]
+    for _ in range(3):
+        obs = env.step(kick.command(np.zeros(25)))[0]
+        frames.append(kick.observe(obs).reshape(3, frame))
+    for before, after in itertools.pairwise(frames):
+        assert np.array_equal(after[:-1], before[1:]) and not np.array_equal(after[-1], before[-1])
+    obs, _ = env.reset(seed=1)
+    kick.reset(obs)
+    with pytest.raises(RuntimeError, match="observe"):  # not the last episode's frames
+        kick.residual_observation()
+    fresh = kick.observe(obs).reshape(3, frame)
+    assert np.array_equal(fresh[0], fresh[2]) and np.array_equal(fresh[1], fresh[2])
+    assert not np.array_equal(fresh[2], frames[-1][2])
 
 
 def test_the_residual_env_observes_the_wbosc_and_charges_the_residual():

@@ -229,7 +229,10 @@ CYCLE_VARIANTS = {"cmm-blackbox": ("v5", False, "oracle", {}),
                   "no-torso-task": ("v5", False, "oracle", {"torso_gains": None}),
                   "support-cop-bounded": ("v5", False, "oracle", {"support_cop_margin": 0.0}),
                   "vision-model-support-steps": ("v5", False, "vision_model",
-                                                 {"support_steps": ((0.02, 0.0), (-0.03, 0.0))})}
+                                                 {"support_steps": ((0.02, 0.0), (-0.03, 0.0))}),
+                  "far-ball": ("v5", False, "oracle", {})}
+VARIANT_BALLS = {"far-ball": (0.305, -0.06)}  # [m] robot frame (the others: NEAR_BALL); far: the strike's CoM shift
+NEAR_BALL = (0.25, -0.06)
 
 
 FALLING_TILT_DEG = 25.0  # [deg] torso roll or pitch
@@ -250,7 +253,8 @@ def test_compiled_and_python_controllers_command_the_same_kick_through_contact_t
     python, mirror = (WboscKickController(env.robot_spec, WboscConfig(backend=b, **settings))
                       for b in ("python", "compiled"))
     assert python.backend == "python" and mirror.backend == "compiled" and mirror.cycle is not None
-    obs, _ = env.reset(seed=6, options={"task": KickTask("right", np.array((0.25, -0.06)), 0.1, 2.0)})
+    ball = np.array(VARIANT_BALLS.get(variant, NEAR_BALL))
+    obs, _ = env.reset(seed=6, options={"task": KickTask("right", ball, 0.1, 2.0)})
     python.reset(obs)
     mirror.reset(obs)
     worst, steps = 0.0, 0
@@ -275,6 +279,7 @@ def test_compiled_and_python_controllers_command_the_same_kick_through_contact_t
     if python.config.balance_enabled and python.config.torso_gains is not None:  # past the plan (without the
         assert steps * env.dt > python.plan.t_done  # torso task the robot may lean back and fall after the contact)
     assert mirror.failures == python.failures == 0
+    assert (python.plan.strike_com_shift > 0.0) == (variant in VARIANT_BALLS)
     env.close()
 
 

@@ -121,7 +121,8 @@ def calibrate_kick(speeds: tuple[float, ...] = DEFAULT_SPEEDS, offsets: tuple[fl
         direction_offsets_deg={foot: float(np.mean(a)) if a else 0.0 for foot, a in aims.items()},
         fall_rates=[[float(np.mean(falls[(o, s)])) for s in speeds] for o in offsets],
         conditions={"controller": f"wbosc-{balance}", "timing": timing,
-                    "support_cop_margin": WboscConfig().support_cop_margin, **CONDITIONS, "repeats": repeats,
+                    "support_cop_margin": WboscConfig().support_cop_margin,
+                    "strike_com_shift": WboscConfig(balance=balance).strike_com_shift, **CONDITIONS, "repeats": repeats,
                     "seeds": [CALIBRATION_SEED, CALIBRATION_SEED + len(jobs) - 1],
                     "spots": "nominal + ball_offsets_x, straight ahead", "command_distance_m": CALIBRATION_DISTANCE},
     )

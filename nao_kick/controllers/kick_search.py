@@ -71,7 +71,10 @@ INWARD_REACH_MARGIN = 0.04
 # the put-down (not back by the end of the recovery) 0.025 m fell in 6 % at noise none. An inward kick's reach
 # (REACH_TURN_DEG) counts from the hip without the shift: with it, 4 of the 400 noise-none kicks at v6 fell (far,
 # outboard, 21–30° off straight), 1 without (v1's defaults at v6: 12 → 8 falls, success 49.5 → 50.5 %; at v5 78.75
-# → 78.5 % and 59.75 → 59.75 %).
+# → 78.5 % and 59.75 → 59.75 %). A re-plan during the weight shift (a ball that moves) may change the shift: in
+# moving-ball episodes (vision_model ball) the CoM reference jumped 2–13 mm in 19 re-plans over seeds 5000–5099, no
+# fall among them; keeping the shift once the weight shift has begun changed nothing measurable (seeds 5000–5199:
+# success 67 → 67 of 200, falls 3 → 4), so a re-plan takes the ball's.
 STRIKE_COM_FROM = -0.01
 STRIKE_COM_FULL = 0.03
 WAITING_START = 1.0e4  # [s] the start of a kick planned before the ball was seen (it waits: re-planned at sight)
@@ -247,9 +250,9 @@ class KickSearch:
 
 
 def unshifted_reach_margin(plan: KickPlan) -> float:
-    """How far [m] the plan's contact lies inside the leg's reach from the hip without the strike's CoM shift
-    (``KickPlan.reach_margin`` less the shift: exact for a straight kick; the shift moves the hip forward, not
-    across)."""
+    """How far [m] the plan's contact lies inside the leg's reach from the hip without the strike's CoM shift, at
+    least (``KickPlan.reach_margin`` less the shift, which moves the hip forward: exact for a contact straight ahead
+    of the hip, a lower bound otherwise — a kick turned inwards may count as cramped a little early)."""
     return plan.reach_margin - plan.strike_com_shift
 
 

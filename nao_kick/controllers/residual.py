@@ -109,6 +109,8 @@ class ResidualKick:
 
     def residual_observation(self) -> np.ndarray:
         """The last ``observe``'s residual observation (float32, a copy)."""
+        if not self._filled:
+            raise RuntimeError("no residual observation yet: observe this episode's first observation first")
         return self._history.flatten()
 
     def command(self, residual: np.ndarray) -> np.ndarray:

@@ -175,6 +175,10 @@ class WboscConfig:
             object.__setattr__(self, "strike_com_shift", STRIKE_COM_SHIFTS[self.balance])
         if self.backend not in ("auto", "compiled", "python"):
             raise ValueError(f"backend must be 'auto', 'compiled' or 'python', got {self.backend!r}")
+        for name in ("timing", "step_timing"):
+            for phase, duration in dataclasses.asdict(getattr(self, name)).items():
+                if not (math.isfinite(duration) and duration > 0.0):
+                    raise ValueError(f"{name}.{phase} must be a duration > 0 s, got {duration}")
         if not abs(self.torso_lean) <= MAX_TORSO_LEAN:
             raise ValueError(f"torso_lean must be within ±{MAX_TORSO_LEAN} rad, got {self.torso_lean}")
         if not 0.0 <= self.damping_compensation <= 1.5:
@@ -205,9 +209,10 @@ class WboscConfig:
         if not sole_back + SUPPORT_MARGIN <= self.support_com_x <= sole_front - SUPPORT_MARGIN:
             raise ValueError(f"support_com_x must lie inside the sole ({sole_back + SUPPORT_MARGIN:.3f}…"
                              f"{sole_front - SUPPORT_MARGIN:.3f} m), got {self.support_com_x}")
-        if not 0.0 <= self.strike_com_shift <= sole_front - SUPPORT_MARGIN - self.support_com_x:
-            raise ValueError(f"strike_com_shift must be ≥ 0 and keep support_com_x + it inside the sole (≤ "
-                             f"{sole_front - SUPPORT_MARGIN:.3f} m), got {self.strike_com_shift}")
+        most = sole_front - SUPPORT_MARGIN - self.support_com_x
+        if not 0.0 <= self.strike_com_shift <= most:
+            raise ValueError(f"strike_com_shift must be in [0, {most:.3f}] m (support_com_x + it inside the sole), "
+                             f"got {self.strike_com_shift}")
 
 
 INTERFACES = {"blackbox": BlackBoxInterface, "integration": IntegrationInterface}  # WboscConfig.interface
