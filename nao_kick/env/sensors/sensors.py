@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nao_kick.env.sensors.noise import NoiseLevel
-from nao_kick.env.sim.simulator import NaoSim
+from nao_kick.env.sim.simulator import RAW_SENSOR_SIZE, NaoSim
 from nao_kick.robot.lola import NUM_LOLA_JOINTS
 from nao_kick.robot.nao_v5 import ENCODER_BITS, ENCODER_RESOLUTION  # noqa: F401  (re-exported)
 from nao_kick.robot.observation import PACKET_SIZE  # one reading, flat: position, gyroscope, …, FSR
@@ -93,6 +93,13 @@ class SensorModel:
         self._history: deque[SensorReading] = deque(maxlen=delay + 1)
         self._rng = np.random.default_rng(0)
         self._draw_biases()
+        # scratch: the raw block and the packet, with views of their parts (a reading gets a copy of the packet)
+        j = NUM_LOLA_JOINTS
+        self._raw, self._packet = np.empty(RAW_SENSOR_SIZE), np.empty(PACKET_SIZE)
+        self._raw_joints, self._raw_imu = self._raw[:j], self._raw[j:j + 6]
+        self._raw_quaternion, self._raw_fsr = self._raw[j + 6:j + 10], self._raw[j + 10:]
+        self._packet_joints, self._packet_imu, self._packet_fsr = (self._packet[:j], self._packet[j:j + 6],
+                                                                   self._packet[j + 8:])
 
     def _draw_biases(self) -> None:
         """Per-episode gain, bias and white-noise vectors over the raw sensor block (see ``NaoSim.raw_sensors``)."""
@@ -112,19 +119,21 @@ class SensorModel:
         self._noisy = bool(self._white_std.any())
         self._angle_bias = draw(n.angle_bias_std, 2).tolist()
         self._bias_and_angle_bias = np.concatenate([self._bias, self._angle_bias])
-        self._noise_block = np.zeros((0, self._white_std.size))
+        self._noise_block = np.zeros((0, RAW_SENSOR_SIZE))
+        self._angle_noise: list[list[float]] = []
         self._noise_row = 0
 
-    def _white_noise(self) -> np.ndarray:
-        """The next white-noise vector plus the biases (raw block, then roll and pitch); drawn in blocks of
-        ``_NOISE_BLOCK`` cycles (one RNG call each)."""
-        if self._noise_row >= len(self._noise_block):
-            self._noise_block = self._rng.standard_normal((_NOISE_BLOCK, self._white_std.size)) * self._white_std
-            self._noise_block += self._bias_and_angle_bias
+    def _white_noise(self) -> tuple[np.ndarray, list[float]]:
+        """The next white-noise vector plus the biases: over the raw block, and roll and pitch as floats; drawn in
+        blocks of ``_NOISE_BLOCK`` cycles (one RNG call each)."""
+        if self._noise_row >= len(self._angle_noise):
+            block = self._rng.standard_normal((_NOISE_BLOCK, self._white_std.size)) * self._white_std
+            block += self._bias_and_angle_bias
+            self._noise_block, self._angle_noise = block[:, :-2], block[:, -2:].tolist()
             self._noise_row = 0
-        row = self._noise_block[self._noise_row]
+        row = self._noise_row
         self._noise_row += 1
-        return row
+        return self._noise_block[row], self._angle_noise[row]
 
     def reset(self, rng: np.random.Generator, sim: NaoSim) -> SensorReading:
         """New biases from ``rng``, history filled with the current measurement; returns it."""
@@ -142,21 +151,18 @@ class SensorModel:
         return self._history[0]
 
     def _measure(self, sim: NaoSim) -> SensorReading:
-        j = NUM_LOLA_JOINTS
-        v = sim.raw_sensors()
-        v *= self._gain
+        v, packet, j = self._raw, self._packet, NUM_LOLA_JOINTS
+        np.multiply(sim.raw_sensor_view, self._gain, out=v)
         if self._noisy:
-            noise = self._white_noise()  # the biases included
-            v += noise[:-2]
-            roll_noise, pitch_noise = noise[-2:].tolist()
+            noise, (roll_noise, pitch_noise) = self._white_noise()  # the biases included
+            v += noise
         else:
             v += self._bias
             roll_noise, pitch_noise = self._angle_bias
-        roll, pitch = roll_pitch(v[j + 6:j + 10])
-        packet = np.empty(PACKET_SIZE)
-        quantize_encoder(v[:j], out=packet[:j])
-        packet[j:j + 6] = v[j:j + 6]
+        roll, pitch = roll_pitch(self._raw_quaternion)
+        quantize_encoder(self._raw_joints, out=self._packet_joints)
+        self._packet_imu[:] = self._raw_imu
         packet[j + 6] = roll + roll_noise
         packet[j + 7] = pitch + pitch_noise
-        np.maximum(v[j + 10:], 0.0, out=packet[j + 8:])
-        return SensorReading(packet)
+        np.maximum(self._raw_fsr, 0.0, out=self._packet_fsr)
+        return SensorReading(packet.copy())

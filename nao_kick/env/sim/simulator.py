@@ -73,6 +73,8 @@ class NaoSim:
             joint = m.joint(mjcf.PROJECTILE_BODY)
             self._projectile_qpos = slice(joint.qposadr[0], joint.qposadr[0] + 7)
             self._projectile_qvel = slice(joint.dofadr[0], joint.dofadr[0] + 6)
+        # a view of the ideal sensors' block (see ``raw_sensors``), read every control cycle
+        self.raw_sensor_view = self.data.sensordata[self._adr_joint:self._adr_joint + RAW_SENSOR_SIZE]
         self.lola_qpos_adr = np.array([m.joint(n).qposadr[0] for n in LOLA_JOINTS])
         self.sole_sites = (m.site("l_sole").id, m.site("r_sole").id)
         self._pending: deque[tuple[np.ndarray, np.ndarray]] = deque()
@@ -181,7 +183,7 @@ class NaoSim:
         """The ideal robot sensors as one copied block (43,): joint angles in LoLA order [rad] (25), gyro
         [rad/s] (3), accelerometer (proper acceleration, +g upright) [m/s²] (3), IMU orientation quaternion
         w, x, y, z (4), FSR quadrant normal forces in LoLA order [N] (8)."""
-        return self.data.sensordata[self._adr_joint:self._adr_joint + RAW_SENSOR_SIZE].copy()
+        return self.raw_sensor_view.copy()
 
     def sole_loads(self) -> tuple[float, float]:
         """The true normal forces [N] on the left and right sole (the sums of their FSR quadrants)."""
