@@ -32,6 +32,11 @@ class ObservationBuilder:
         self.size = observation_size(n_action)
         self._inv_dt = 1.0 / control_dt
         self._last_encoder: np.ndarray | None = None
+        # filled in place and handed out as copies; views of its parts
+        n, i = NUM_LOLA_JOINTS, NUM_LOLA_JOINTS + PACKET_SIZE
+        self._obs = np.empty(self.size, np.float32)
+        self._position, self._velocity, self._sensors = self._obs[:n], self._obs[n:2 * n], self._obs[2 * n:i]
+        self._action, self._rest = self._obs[i:i + n_action], self._obs[i + n_action:]
 
     def reset(self, packet: np.ndarray) -> None:
         """A new episode: the next observation's joint velocities are 0."""
@@ -40,19 +45,12 @@ class ObservationBuilder:
     def build(self, packet: np.ndarray, prev_action: np.ndarray, ball_position: Sequence[float],
               ball_velocity: Sequence[float], ball_visible: bool, command: Sequence[float], time: float) -> np.ndarray:
         n = NUM_LOLA_JOINTS
-        obs = np.empty(self.size, np.float32)
-        obs[:n] = packet[:n]
-        velocity = obs[n:2 * n]
-        np.subtract(packet[:n], self._last_encoder, out=velocity)  # in float32, as the observation keeps it
-        velocity *= self._inv_dt
-        self._last_encoder = packet[:n]
-        i = 2 * n + PACKET_SIZE - n
-        obs[2 * n:i] = packet[n:]  # gyroscope, accelerometer, torso angles, FSR: the packet's order
-        i_ball = i + prev_action.size
-        obs[i:i_ball] = prev_action
-        obs[i_ball:i_ball + 2] = ball_position  # slice by slice: a tuple of their items costs twice as much
-        obs[i_ball + 2:i_ball + 4] = ball_velocity
-        obs[i_ball + 4] = float(ball_visible)
-        obs[i_ball + 5:i_ball + 8] = command
-        obs[i_ball + 8] = time
-        return obs
+        encoder = packet[:n]
+        self._position[:] = encoder
+        self._velocity[:] = encoder - self._last_encoder  # rounded to float32, as the observation keeps it …
+        self._velocity *= self._inv_dt  # … and scaled in float32
+        self._last_encoder = encoder
+        self._sensors[:] = packet[n:]  # gyroscope, accelerometer, torso angles, FSR: the packet's order
+        self._action[:] = prev_action
+        self._rest[:] = (*ball_position, *ball_velocity, float(ball_visible), *command, time)
+        return self._obs.copy()
