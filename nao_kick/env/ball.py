@@ -19,11 +19,11 @@ ROLLING_DECELERATION = 0.3  # [m/s²] on the SPL carpet (B-Human measure 0.35)
 
 
 def rest_position(p_xy: Sequence[float], v_xy: Sequence[float],
-                  deceleration: float = ROLLING_DECELERATION) -> np.ndarray:
-    """Where a ball at ``p_xy`` [m] rolling at ``v_xy`` [m/s] stops, under constant deceleration [m/s²] (2,)."""
+                  deceleration: float = ROLLING_DECELERATION) -> tuple[float, float]:
+    """Where a ball at ``p_xy`` [m] rolling at ``v_xy`` [m/s] stops, under constant deceleration [m/s²] (x, y)."""
     vx, vy = v_xy[0], v_xy[1]
     k = math.hypot(vx, vy) / (2.0 * deceleration)
-    return np.array((p_xy[0] + k * vx, p_xy[1] + k * vy))
+    return p_xy[0] + k * vx, p_xy[1] + k * vy
 
 
 def speed_for_distance(distance: float, deceleration: float = ROLLING_DECELERATION) -> float:

@@ -343,7 +343,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         a = np.array(action, dtype=np.float64)  # a copy: the caller may change or reuse its array
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        if not (a.min() >= -1.0 and a.max() <= 1.0):  # also catches NaN; in range, it costs two reductions
+        if not all(-1.0 <= x <= 1.0 for x in a.tolist()):  # also catches NaN; cheaper than numpy on 25 floats
             if not np.isfinite(a).all():
                 raise ValueError(f"action contains NaN or inf at indices {np.flatnonzero(~np.isfinite(a)).tolist()}")
             np.clip(a, -1.0, 1.0, out=a)
@@ -356,7 +356,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         # touched: if it moves after the cycle, it was touched.
         ball_resting = self._infer_touches and self.sim.ball_resting(REST_SPEED)
         watch_ball = not ball_resting and self._toe_distance < _BALL_WATCH_DISTANCE
-        result = self.sim.step(action_to_targets(a[:n]), stiffness, watch_ball)
+        result = self.sim.step(action_to_targets(a[:n], clip=False), stiffness, watch_ball)
         self._step_count += 1
         if result.physics_error is not None:  # the state is lost: the episode ends, failed, costing a fall
             metrics = {**self.tracker.metrics(np.full(2, math.nan), self._fell), "is_success": False}
@@ -487,8 +487,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         pos, mat = self.sim.data.site_xpos, self.sim.data.site_xmat
         best = math.inf
         for site in self.sim.sole_sites:
-            px, py = pos[site, :2].tolist()
-            c, s = mat[site, 0], mat[site, 3]
+            px, py, c, s = pos.item(site, 0), pos.item(site, 1), mat.item(site, 0), mat.item(site, 3)
             best = min(best, math.hypot(px + _TOE_DISTANCE * c - ball_x, py + _TOE_DISTANCE * s - ball_y))
         return best
 

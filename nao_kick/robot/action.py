@@ -26,9 +26,9 @@ def clamp(values: np.ndarray, lower: np.ndarray | float, upper: np.ndarray | flo
     return np.minimum(np.maximum(values, lower), upper)
 
 
-def action_to_targets(action: np.ndarray) -> np.ndarray:
-    """Joint targets [rad] from a normalized action (clipped to [−1, 1])."""
-    a = clamp(action, -1.0, 1.0)
+def action_to_targets(action: np.ndarray, clip: bool = True) -> np.ndarray:
+    """Joint targets [rad] from a normalized action (clipped to [−1, 1]; ``clip=False``: already in it)."""
+    a = clamp(action, -1.0, 1.0) if clip else action
     return HOME + a * _SPAN_DOWN + np.maximum(a, 0.0) * _SPAN_CHANGE
 
 

@@ -53,7 +53,7 @@ class NaoSim:
         self.home_key = m.key("home").id
         sensor = {m.sensor(i).name: (m.sensor_adr[i], m.sensor_dim[i]) for i in range(m.nsensor)}
         self._adr_joint = sensor[f"pos_{LOLA_JOINTS[0]}"][0]
-        self._adr_fsr = sensor[LOLA_FSRS[0]][0]
+        adr_fsr = sensor[LOLA_FSRS[0]][0]
         expected = [f"pos_{n}" for n in LOLA_JOINTS] + ["gyro", "accelerometer", "orientation", *LOLA_FSRS]
         if [m.sensor(i).name for i in range(len(expected))] != expected:
             raise ValueError("model sensors are not in the layout raw_sensors() assumes")
@@ -73,8 +73,9 @@ class NaoSim:
             joint = m.joint(mjcf.PROJECTILE_BODY)
             self._projectile_qpos = slice(joint.qposadr[0], joint.qposadr[0] + 7)
             self._projectile_qvel = slice(joint.dofadr[0], joint.dofadr[0] + 6)
-        # a view of the ideal sensors' block (see ``raw_sensors``), read every control cycle
+        # views of the ideal sensors' block (see ``raw_sensors``) and of its FSRs, read every control cycle
         self.raw_sensor_view = self.data.sensordata[self._adr_joint:self._adr_joint + RAW_SENSOR_SIZE]
+        self._fsr_view = self.data.sensordata[adr_fsr:adr_fsr + 8]
         self.lola_qpos_adr = np.array([m.joint(n).qposadr[0] for n in LOLA_JOINTS])
         self.sole_sites = (m.site("l_sole").id, m.site("r_sole").id)
         self._pending: deque[tuple[np.ndarray, np.ndarray]] = deque()
@@ -187,7 +188,7 @@ class NaoSim:
 
     def sole_loads(self) -> tuple[float, float]:
         """The true normal forces [N] on the left and right sole (the sums of their FSR quadrants)."""
-        a, b, c, d, e, f, g, h = self.data.sensordata[self._adr_fsr:self._adr_fsr + 8].tolist()
+        a, b, c, d, e, f, g, h = self._fsr_view.tolist()
         return a + b + c + d, e + f + g + h  # summed in order, as numpy sums 4 values
 
     # ----------------------------------------------------------------- step
