@@ -347,7 +347,7 @@ class NaoKickEnv(gym.Env, EzPickle):
             if not np.isfinite(a).all():
                 raise ValueError(f"action contains NaN or inf at indices {np.flatnonzero(~np.isfinite(a)).tolist()}")
             np.clip(a, -1.0, 1.0, out=a)
-        if self.sim.time >= self._disturbance_time - 1e-9:
+        if self._disturbance is not None and self.sim.time >= self._disturbance_time - 1e-9:
             self._disturb()
         n = NUM_LOLA_JOINTS
         stiffness = action_to_stiffness(a[n:]) if self.control_stiffness else self._full_stiffness
@@ -397,7 +397,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         self._target_error = target_error
         da = a - self._prev_action
         metrics = tracker.metrics(rest, self._fell)
-        terms = (w["alive"], approach, progress, -w["action_rate"] * float(da @ da) / da.size,
+        terms = (w["alive"], approach, progress, -w["action_rate"] * float(np.dot(da, da)) / da.size,
                  -w["fall"] if fell_now else 0.0,
                  -w["extra_touch"] if new_touch and tracker.contacts > 1 else 0.0,
                  w["success"] if end and metrics["is_success"] else 0.0)
@@ -513,7 +513,7 @@ class NaoKickEnv(gym.Env, EzPickle):
 
     def _torso_up_z(self) -> float:
         """The vertical component of the torso's z axis (1 upright) [-]."""
-        return float(self.sim.data.xmat[self.sim.torso_body, 8])
+        return self.sim.data.xmat.item(self.sim.torso_body, 8)
 
     def _has_fallen(self, up_z: float) -> bool:
         return bool(self.sim.data.qpos[2] < self.fall_height or up_z < self.fall_cos_tilt)
