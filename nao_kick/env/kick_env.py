@@ -343,11 +343,11 @@ class NaoKickEnv(gym.Env, EzPickle):
         a = np.array(action, dtype=np.float64)  # a copy: the caller may change or reuse its array
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        if not (a.min() >= -1.0 and a.max() <= 1.0):  # also catches NaN; in range, it costs two reductions
+        if not all(-1.0 <= x <= 1.0 for x in a.tolist()):  # also catches NaN; cheaper than numpy on 25 floats
             if not np.isfinite(a).all():
                 raise ValueError(f"action contains NaN or inf at indices {np.flatnonzero(~np.isfinite(a)).tolist()}")
             np.clip(a, -1.0, 1.0, out=a)
-        if self.sim.time >= self._disturbance_time - 1e-9:
+        if self._disturbance is not None and self.sim.time >= self._disturbance_time - 1e-9:
             self._disturb()
         n = NUM_LOLA_JOINTS
         stiffness = action_to_stiffness(a[n:]) if self.control_stiffness else self._full_stiffness
@@ -356,7 +356,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         # touched: if it moves after the cycle, it was touched.
         ball_resting = self._infer_touches and self.sim.ball_resting(REST_SPEED)
         watch_ball = not ball_resting and self._toe_distance < _BALL_WATCH_DISTANCE
-        result = self.sim.step(action_to_targets(a[:n]), stiffness, watch_ball)
+        result = self.sim.step(action_to_targets(a[:n], clip=False), stiffness, watch_ball)
         self._step_count += 1
         if result.physics_error is not None:  # the state is lost: the episode ends, failed, costing a fall
             metrics = {**self.tracker.metrics(np.full(2, math.nan), self._fell), "is_success": False}
@@ -397,7 +397,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         self._target_error = target_error
         da = a - self._prev_action
         metrics = tracker.metrics(rest, self._fell)
-        terms = (w["alive"], approach, progress, -w["action_rate"] * float(da @ da) / da.size,
+        terms = (w["alive"], approach, progress, -w["action_rate"] * float(np.dot(da, da)) / da.size,
                  -w["fall"] if fell_now else 0.0,
                  -w["extra_touch"] if new_touch and tracker.contacts > 1 else 0.0,
                  w["success"] if end and metrics["is_success"] else 0.0)
@@ -487,8 +487,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         pos, mat = self.sim.data.site_xpos, self.sim.data.site_xmat
         best = math.inf
         for site in self.sim.sole_sites:
-            px, py = pos[site, :2].tolist()
-            c, s = mat[site, 0], mat[site, 3]
+            px, py, c, s = pos.item(site, 0), pos.item(site, 1), mat.item(site, 0), mat.item(site, 3)
             best = min(best, math.hypot(px + _TOE_DISTANCE * c - ball_x, py + _TOE_DISTANCE * s - ball_y))
         return best
 
@@ -514,7 +513,7 @@ class NaoKickEnv(gym.Env, EzPickle):
 
     def _torso_up_z(self) -> float:
         """The vertical component of the torso's z axis (1 upright) [-]."""
-        return float(self.sim.data.xmat[self.sim.torso_body, 8])
+        return self.sim.data.xmat.item(self.sim.torso_body, 8)
 
     def _has_fallen(self, up_z: float) -> bool:
         return bool(self.sim.data.qpos[2] < self.fall_height or up_z < self.fall_cos_tilt)
