@@ -279,7 +279,8 @@ def test_compiled_and_python_controllers_command_the_same_kick_through_contact_t
     if python.config.balance_enabled and python.config.torso_gains is not None:  # past the plan (without the
         assert steps * env.dt > python.plan.t_done  # torso task the robot may lean back and fall after the contact)
     assert mirror.failures == python.failures == 0
-    assert (python.plan.strike_com_shift > 0.0) == (variant in VARIANT_BALLS)
+    if python.step is None:  # (a support step moves the ball's offset)
+        assert (python.plan.strike_com_shift > 0.0) == (variant in VARIANT_BALLS)
     env.close()
 
 

@@ -114,6 +114,7 @@ def calibrate_kick(speeds: tuple[float, ...] = DEFAULT_SPEEDS, offsets: tuple[fl
     aims = {foot: [a for f, _, _, d, a, fell in results
                    if f == foot and math.isfinite(a) and d >= MIN_TRAVEL_FOR_AIM and not fell]
             for foot in ("left", "right")}
+    measured = WboscConfig(balance=balance)  # the kicks' configuration (less their fixed strike speed and aim)
     return KickCalibration(
         strike_speeds=list(speeds),
         ball_offsets_x=list(offsets),
@@ -121,8 +122,8 @@ def calibrate_kick(speeds: tuple[float, ...] = DEFAULT_SPEEDS, offsets: tuple[fl
         direction_offsets_deg={foot: float(np.mean(a)) if a else 0.0 for foot, a in aims.items()},
         fall_rates=[[float(np.mean(falls[(o, s)])) for s in speeds] for o in offsets],
         conditions={"controller": f"wbosc-{balance}", "timing": timing,
-                    "support_cop_margin": WboscConfig().support_cop_margin,
-                    "strike_com_shift": WboscConfig(balance=balance).strike_com_shift, **CONDITIONS, "repeats": repeats,
+                    "support_cop_margin": measured.support_cop_margin, "strike_com_shift": measured.strike_com_shift,
+                    **CONDITIONS, "repeats": repeats,
                     "seeds": [CALIBRATION_SEED, CALIBRATION_SEED + len(jobs) - 1],
                     "spots": "nominal + ball_offsets_x, straight ahead", "command_distance_m": CALIBRATION_DISTANCE},
     )

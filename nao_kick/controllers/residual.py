@@ -108,7 +108,8 @@ class ResidualKick:
         return self.residual_observation()
 
     def residual_observation(self) -> np.ndarray:
-        """The last ``observe``'s residual observation (float32, a copy)."""
+        """The last ``observe``'s residual observation (float32, a copy); ``RuntimeError`` before this episode's first
+        ``observe``."""
         if not self._filled:
             raise RuntimeError("no residual observation yet: observe this episode's first observation first")
         return self._history.flatten()

@@ -343,7 +343,7 @@ class NaoKickEnv(gym.Env, EzPickle):
         a = np.array(action, dtype=np.float64)  # a copy: the caller may change or reuse its array
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        if not all(-1.0 <= x <= 1.0 for x in a.tolist()):  # also catches NaN; cheaper than numpy on 25 floats
+        if not all(-1.0 <= x <= 1.0 for x in a.tolist()):  # also catches NaN; cheaper than numpy on a few dozen floats
             if not np.isfinite(a).all():
                 raise ValueError(f"action contains NaN or inf at indices {np.flatnonzero(~np.isfinite(a)).tolist()}")
             np.clip(a, -1.0, 1.0, out=a)

@@ -52,5 +52,6 @@ class ObservationBuilder:
         self._last_encoder = encoder
         self._sensors[:] = packet[n:]  # gyroscope, accelerometer, torso angles, FSR: the packet's order
         self._action[:] = prev_action
+        # one assignment checks only the total (9): ball position and velocity 2 each, the command 3 (as callers pass)
         self._rest[:] = (*ball_position, *ball_velocity, float(ball_visible), *command, time)
         return self._obs.copy()

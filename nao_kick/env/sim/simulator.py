@@ -75,6 +75,7 @@ class NaoSim:
             self._projectile_qvel = slice(joint.dofadr[0], joint.dofadr[0] + 6)
         # views of the ideal sensors' block (see ``raw_sensors``) and of its FSRs, read every control cycle
         self.raw_sensor_view = self.data.sensordata[self._adr_joint:self._adr_joint + RAW_SENSOR_SIZE]
+        self.raw_sensor_view.flags.writeable = False  # a read-only window on MjData (a deep copy would not follow it)
         self._fsr_view = self.data.sensordata[adr_fsr:adr_fsr + 8]
         self.lola_qpos_adr = np.array([m.joint(n).qposadr[0] for n in LOLA_JOINTS])
         self.sole_sites = (m.site("l_sole").id, m.site("r_sole").id)
