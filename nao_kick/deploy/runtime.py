@@ -59,6 +59,14 @@ PROTECTIVE_POSE = {**nao.HOME_POSE, "HeadPitch": 0.4, "LShoulderPitch": 0.3, "RS
 _ENCODED = (bytes, bytearray)  # what cycle decodes (else it takes a decoded map)
 LED = {"RAMP": (0.0, 0.0, 1.0), "KICK": (0.0, 1.0, 0.0), "FALLEN": (1.0, 0.0, 0.0), "STOP": (1.0, 1.0, 0.0),
        "OFF": (0.0, 0.0, 0.0)}
+# the constant stiffness commands (read-only: returned every cycle, never written)
+_FULL_STIFFNESS, _PROTECTIVE_STIFFNESS = np.ones(NUM_LOLA_JOINTS), np.full(NUM_LOLA_JOINTS, PROTECTIVE_STIFFNESS)
+_FULL_STIFFNESS.flags.writeable = _PROTECTIVE_STIFFNESS.flags.writeable = False
+
+
+def _all_finite(values: np.ndarray) -> bool:
+    """``np.isfinite(values).all()`` at half its cost on short arrays (``all``'s wrapper dominates)."""
+    return bool(np.count_nonzero(np.isfinite(values)) == values.size)
 
 
 @dataclass
@@ -201,9 +209,9 @@ class KickRuntime:
             else:
                 return self._hold, np.full(NUM_LOLA_JOINTS, share)
         if self.mode == "KICK":
-            return self._kick(frame), np.ones(NUM_LOLA_JOINTS)
+            return self._kick(frame), _FULL_STIFFNESS
         if self.mode == "FALLEN":
-            return self.protective, np.full(NUM_LOLA_JOINTS, PROTECTIVE_STIFFNESS)
+            return self.protective, _PROTECTIVE_STIFFNESS
         # STOP: from the stiffness at the press down to 0 on the measured posture
         share = max(0.0, 1.0 - self._mode_since * self.dt / self.ramp_s) if self.ramp_s > 0 else 0.0
         return self._measured, self._stop_from * share
@@ -217,14 +225,15 @@ class KickRuntime:
             seen, commanded = self.perception.poll()
             ball = ball if ball is not None else seen
             command = command if command is not None else commanded
-        ball = ball if ball is not None else np.zeros(5)
-        command = command if command is not None else self.default_command
+        # as Python floats: the builder converts those faster than numpy's scalars
+        ball = ball.tolist() if ball is not None else [0.0] * 5
+        command = (command if command is not None else self.default_command).tolist()
         obs = self.builder.build(frame.packet, self._prev_action, ball[:2], ball[2:4], ball[4] > 0.5, command,
                                  self._kick_cycles * self.dt)
         if self._kick_cycles == 0:
             self.kick.reset(obs)
         action = self.kick.act(obs)
-        if not np.isfinite(action).all():  # a broken residual: the observation keeps the WBOSC's command
+        if not _all_finite(action):  # a broken residual: the observation keeps the WBOSC's command
             action = self.kick.command(np.zeros(NUM_LOLA_JOINTS))
         self._prev_action = action
         self._kick_cycles += 1
@@ -239,17 +248,19 @@ class KickRuntime:
 
     def _safe(self, target: np.ndarray, stiffness: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Targets within the joint limits and the rate limit, stiffness within [0, 1]."""
-        if not np.isfinite(target).all():  # a broken command: hold the last one (or home)
+        if not _all_finite(target):  # a broken command: hold the last one (or home)
             target = np.where(np.isfinite(target), target, self._last_target if self._last_target is not None
                               else np.array([nao.HOME_POSE[n] for n in LOLA_JOINTS]))
         q = clamp(target, LOWER, UPPER)
         if self._last_target is not None:
             step = MAX_TARGET_RATE * self.dt
             limited = clamp(q, self._last_target - step, self._last_target + step)
-            self.stats.rate_clamped += not (limited == q).all()  # both finite
+            self.stats.rate_clamped += bool(np.count_nonzero(limited != q))  # both finite
             q = limited
         self._last_target = q
-        self._stiffness = clamp(np.where(np.isfinite(stiffness), stiffness, 0.0), 0.0, 1.0)
+        if not _all_finite(stiffness):
+            stiffness = np.where(np.isfinite(stiffness), stiffness, 0.0)
+        self._stiffness = clamp(stiffness, 0.0, 1.0)
         return q, self._stiffness
 
 
