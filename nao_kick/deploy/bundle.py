@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -52,7 +53,9 @@ class NumpyResidual:
 class OnnxResidual:
     """The exported network on ONNX Runtime (one thread: the control cycle's core). One observation of the
     network's size runs on input and output buffers bound once (an ``IOBinding``: no tensors made per call, about
-    half of ``run``'s overhead); anything else (a batch) through ``run``."""
+    half of ``run``'s overhead), on the session's C++ object with run options made once (the Python wrapper's
+    checks, for WebGPU graph capture, and the default options made per call cost ≈ 7 µs of 35 in the runtime's
+    cycle); anything else (a batch) through ``run``."""
 
     def __init__(self, path: Path | str) -> None:
         import onnxruntime as ort
@@ -65,12 +68,13 @@ class OnnxResidual:
         self._binding = self.session.io_binding()
         self._binding.bind_cpu_input(ONNX_INPUT, self._input)
         self._binding.bind_output(ONNX_OUTPUT, "cpu", 0, np.float32, self._output.shape, self._output.ctypes.data)
+        self._run = partial(self.session._sess.run_with_iobinding, self._binding._iobinding, ort.RunOptions())
 
     def __call__(self, z: np.ndarray) -> np.ndarray:
         x = np.asarray(z, np.float32)
         if x.shape == self._input.shape[1:]:
             self._input[0] = x
-            self.session.run_with_iobinding(self._binding)
+            self._run()
             return self._output[0].copy()
         batch = x.reshape(1, -1) if x.ndim == 1 else x
         out = self.session.run(None, {ONNX_INPUT: batch})[0]
