@@ -78,6 +78,20 @@ def test_onnx_and_numpy_equal_the_sb3_policy_on_recorded_observations(exported):
     assert np.abs(numpy_out - reference).max() <= 1e-5
 
 
+def test_the_bound_run_falls_back_to_the_public_call_where_onnxruntime_hides_its_session():
+    from nao_kick.deploy.bundle import bound_run
+
+    calls = []
+
+    class PublicOnly:  # an onnxruntime without the private objects
+        def run_with_iobinding(self, binding, options):
+            calls.append((binding, options))
+
+    session, binding, options = PublicOnly(), object(), object()
+    bound_run(session, binding, options)()
+    assert calls == [(binding, options)]
+
+
 def test_the_bundle_is_float32_opset_17_and_its_contract_says_what_to_feed(exported):
     import onnx
 

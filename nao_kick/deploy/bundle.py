@@ -10,11 +10,16 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import onnxruntime as ort
 
 CONTRACT_FILE = "contract.json"
 CONTRACT_FORMAT = "nao-kick-bundle"
@@ -50,6 +55,15 @@ class NumpyResidual:
         return (np.tanh(x) if self.tanh else np.clip(x, -1.0, 1.0)).astype(np.float32)
 
 
+def bound_run(session: ort.InferenceSession, binding: ort.IOBinding, options: ort.RunOptions) -> Callable[[], None]:
+    """The session's run on ``binding``: through its C++ object where this onnxruntime exposes it (``_sess``,
+    ``_iobinding``: private, skipping the wrapper's per-call checks), else the public ``run_with_iobinding``."""
+    inner, bound = getattr(session, "_sess", None), getattr(binding, "_iobinding", None)
+    if inner is not None and bound is not None and hasattr(inner, "run_with_iobinding"):
+        return partial(inner.run_with_iobinding, bound, options)
+    return partial(session.run_with_iobinding, binding, options)
+
+
 class OnnxResidual:
     """The exported network on ONNX Runtime (one thread: the control cycle's core). One observation of the
     network's size runs on input and output buffers bound once (an ``IOBinding``: no tensors made per call, about
@@ -68,7 +82,7 @@ class OnnxResidual:
         self._binding = self.session.io_binding()
         self._binding.bind_cpu_input(ONNX_INPUT, self._input)
         self._binding.bind_output(ONNX_OUTPUT, "cpu", 0, np.float32, self._output.shape, self._output.ctypes.data)
-        self._run = partial(self.session._sess.run_with_iobinding, self._binding._iobinding, ort.RunOptions())
+        self._run = bound_run(self.session, self._binding, ort.RunOptions())
 
     def __call__(self, z: np.ndarray) -> np.ndarray:
         x = np.asarray(z, np.float32)
