@@ -46,6 +46,8 @@ MAX_FALL_RATE = 0.3  # a strike speed whose estimated fall rate is higher is not
 
 @dataclass
 class KickCalibration:
+    """A kick calibration (read-only once made: its curves are inverted at construction)."""
+
     strike_speeds: list[float]  # [m/s], increasing
     ball_offsets_x: list[float]  # [m] ball offsets from the nominal spot (robot x), increasing
     rest_distances: list[list[float]]  # [m] per ball offset, per strike speed (mean of the two feet)
@@ -61,6 +63,9 @@ class KickCalibration:
             raise ValueError(f"fall_rates must be {shape} like rest_distances")
         if np.any(np.diff(self.strike_speeds) <= 0) or np.any(np.diff(self.ball_offsets_x) <= 0):
             raise ValueError("strike speeds and ball offsets must increase")
+        # per offset, made once (a plan search asks for hundreds): the inverted curve and the strongest kick [m]
+        self._curves = [self._curve(k) for k in range(len(self.ball_offsets_x))]
+        self._peaks = [max(row[:self._usable(k)]) for k, row in enumerate(self.rest_distances)]
 
     def _usable(self, k: int) -> int:
         """How many of the strike speeds (from the slowest) offset ``k`` may use: those below the first whose fall
@@ -71,24 +76,23 @@ class KickCalibration:
         falls = np.flatnonzero(nondecreasing_fit(self.fall_rates[k]) > MAX_FALL_RATE)
         return max(int(falls[0]) if falls.size else len(self.strike_speeds), 1)
 
-    def _speed_for(self, k: int, distance: float) -> float:
-        """Invert offset ``k``'s curve on its rising part (and its usable speeds, ``_usable``), made strictly
-        increasing in distance."""
+    def _curve(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Offset ``k``'s curve to invert, (rest distances [m], strike speeds [m/s]): its rising part within its
+        usable speeds (``_usable``), made strictly increasing in distance."""
         speeds = np.asarray(self.strike_speeds)
         row = np.asarray(self.rest_distances[k])[:self._usable(k)]
         peak = int(np.argmax(row)) + 1
         envelope = np.maximum.accumulate(row[:peak])
         keep = np.concatenate(([True], np.diff(envelope) > 0))
-        return float(np.interp(distance, envelope[keep], speeds[:peak][keep]))
+        return envelope[keep], speeds[:peak][keep]
 
     def max_distance(self, ball_offset_x: float = 0.0) -> float:
         """The farthest measured rest distance [m] at a ball offset (interpolated between offsets)."""
-        peaks = [max(row[:self._usable(k)]) for k, row in enumerate(self.rest_distances)]
-        return float(np.interp(ball_offset_x, self.ball_offsets_x, peaks))
+        return float(np.interp(ball_offset_x, self.ball_offsets_x, self._peaks))
 
     def strike_speed(self, distance: float, ball_offset_x: float = 0.0) -> float:
         """Strike speed [m/s] for a rest distance [m], the ball ``ball_offset_x`` [m] ahead of the nominal spot."""
-        per_offset = [self._speed_for(k, distance) for k in range(len(self.rest_distances))]
+        per_offset = [float(np.interp(distance, *curve)) for curve in self._curves]
         return float(np.interp(ball_offset_x, self.ball_offsets_x, per_offset))
 
     def aim_offset_deg(self, foot: str) -> float:
