@@ -509,16 +509,15 @@ class WboscKickController:
     def _replan(self, obs: np.ndarray, t: float) -> None:
         """Ask for a plan at the ball's first sight, or when its estimate moved before the kick foot lifts (not
         while a search is in flight)."""
-        if not obs[self._visible_index] > 0 or self.planner.pending:
+        if not obs.item(self._visible_index) > 0 or self.planner.pending:  # (item: a Python float, cheaply)
             return
         if not self._ball_seen:  # first sight: the kick starts when its plan takes effect
             self._ball_seen = True
             self._submit(self._parse(obs), t_start=t - self.plan_delay + self.planner.latency_cycles
                          * self.spec.control_dt)
             return
-        ball = self.plan.ball_xy
-        if math.hypot(float(obs[self._ball_index]) - ball[0], float(obs[self._ball_index + 1]) - ball[1]) \
-                <= REPLAN_DISTANCE:
+        x, y = self._plan_ball
+        if math.hypot(obs.item(self._ball_index) - x, obs.item(self._ball_index + 1) - y) <= REPLAN_DISTANCE:
             return
         t -= self.plan_delay
         first = self.step if self.step is not None else self.plan
@@ -588,6 +587,7 @@ class WboscKickController:
 
     def _set_plan(self, step: SupportStep | None, plan: KickPlan) -> None:
         self.step, self.plan = step, plan
+        self._plan_ball = tuple(plan.ball_xy.tolist())  # [m] the ball the plan was made for (each cycle compares)
         if self.cycle is not None:
             self.cycle.set_plan(compiled.kick_spec(plan), compiled.step_spec(step))
 
