@@ -72,6 +72,7 @@ def test_onnx_and_numpy_equal_the_sb3_policy_on_recorded_observations(exported):
     numpy_out = np.array([numpy_residual(z) for z in observations])  # one at a time, as on the robot
     onnx_residual = bundle.residual("onnx")
     onnx_one = np.array([onnx_residual(z) for z in observations])  # one at a time: the buffers bound once
+    assert onnx_residual._run.func == onnx_residual.session._sess.run_with_iobinding  # the fast path, not the fallback
     assert onnx_out.dtype == np.float32 and onnx_out.shape == reference.shape
     assert np.abs(onnx_out - reference).max() <= 1e-5
     assert np.abs(onnx_one - reference).max() <= 1e-5
@@ -87,9 +88,14 @@ def test_the_bound_run_falls_back_to_the_public_call_where_onnxruntime_hides_its
         def run_with_iobinding(self, binding, options):
             calls.append((binding, options))
 
-    session, binding, options = PublicOnly(), object(), object()
-    bound_run(session, binding, options)()
-    assert calls == [(binding, options)]
+    class OtherPrivate(PublicOnly):  # private objects of another shape
+        _sess = object()
+
+    binding, options = type("Binding", (), {"_iobinding": object()})(), object()
+    for session in (PublicOnly(), OtherPrivate()):
+        calls.clear()
+        bound_run(session, binding, options)()
+        assert calls == [(binding, options)]
 
 
 def test_the_bundle_is_float32_opset_17_and_its_contract_says_what_to_feed(exported):

@@ -84,7 +84,7 @@ def test_the_waiting_kick_skips_the_clearance_search_and_waits_as_the_full_plan_
         for a, b in zip(waiting.foot_reference(t), kept.foot_reference(t), strict=True):
             np.testing.assert_array_equal(a, b)
     features = [controller.plan_features(t) for t in (0.0, 0.5)]
-    controller.plan = kept
+    controller._set_plan(controller.step, kept)
     np.testing.assert_array_equal(features, [controller.plan_features(t) for t in (0.0, 0.5)])
 
 

@@ -280,6 +280,32 @@ def test_while_kicking_a_malformed_packet_holds_the_last_command(bundle):
         assert runtime.mode == "KICK" and np.allclose(held, last, atol=1e-6) and np.allclose(s, 1.0)
 
 
+def test_a_residual_that_answers_nan_leaves_the_wbosc_command(bundle, monkeypatch):
+    from nao_kick.deploy.bundle import Bundle
+
+    with KickRuntime(bundle[0], ramp_s=0.0) as runtime:  # the untrained residual answers 0: the WBOSC's command
+        reference = [runtime.cycle(_standing_packet()) for _ in range(5)]
+    monkeypatch.setattr(Bundle, "residual", lambda self, backend="onnx": (lambda z: np.full(25, np.nan, np.float32)))
+    with KickRuntime(bundle[0], ramp_s=0.0) as runtime:
+        broken = [runtime.cycle(_standing_packet()) for _ in range(5)]
+        assert runtime.stats.errors == 0 and runtime.stats.malformed == 0
+    assert broken == reference
+
+
+def test_a_target_jump_is_held_to_the_rate_limit(bundle):
+    from nao_kick.deploy.runtime import MAX_TARGET_RATE
+
+    with KickRuntime(bundle[0], ramp_s=0.0) as runtime:
+        for _ in range(3):
+            last, _ = _command(runtime.cycle(_standing_packet()))
+        assert runtime.stats.rate_clamped == 0
+        runtime.kick.act = lambda obs: np.ones(25, np.float32)  # every joint asked for its upper limit at once
+        q, _ = _command(runtime.cycle(_standing_packet()))
+        assert runtime.stats.rate_clamped == 1 and runtime.stats.errors == 0
+        step = MAX_TARGET_RATE * runtime.dt
+        assert np.all(np.abs(q - last) <= step + 1e-5) and np.any(np.abs(q - last) >= step - 1e-5)
+
+
 def test_a_bundle_of_another_timing_or_a_network_of_another_shape_is_refused(bundle, monkeypatch):
     with pytest.raises(ValueError, match="'v6' timing, the robot runs 'v5'"):
         KickRuntime(bundle[0], timing="v5")

@@ -44,9 +44,9 @@ MAX_FALL_RATE = 0.3  # a strike speed whose estimated fall rate is higher is not
 # 24 → 60 % at noise none; wbosc-cmm at v5 is unchanged: none of its speeds was capped.)
 
 
-@dataclass
+@dataclass(frozen=True)
 class KickCalibration:
-    """A kick calibration (read-only once made: its curves are inverted at construction)."""
+    """A kick calibration (frozen: its curves are inverted at construction)."""
 
     strike_speeds: list[float]  # [m/s], increasing
     ball_offsets_x: list[float]  # [m] ball offsets from the nominal spot (robot x), increasing
@@ -64,8 +64,8 @@ class KickCalibration:
         if np.any(np.diff(self.strike_speeds) <= 0) or np.any(np.diff(self.ball_offsets_x) <= 0):
             raise ValueError("strike speeds and ball offsets must increase")
         # per offset, made once (a plan search asks for hundreds): the inverted curve and the strongest kick [m]
-        self._curves = [self._curve(k) for k in range(len(self.ball_offsets_x))]
-        self._peaks = [max(row[:self._usable(k)]) for k, row in enumerate(self.rest_distances)]
+        object.__setattr__(self, "_curves", [self._curve(k) for k in range(len(self.ball_offsets_x))])
+        object.__setattr__(self, "_peaks", [max(row[:self._usable(k)]) for k, row in enumerate(self.rest_distances)])
 
     def _usable(self, k: int) -> int:
         """How many of the strike speeds (from the slowest) offset ``k`` may use: those below the first whose fall
