@@ -33,7 +33,7 @@ test-slow: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
-# every figure of the README's evaluation table (≈ 25 min on 2 cores), then the table itself
+# every figure of the README's evaluation table (≈ 6–9 min on 2 cores), then the table itself and bench env
 FIGURES := out/figures
 figures: $(STAMP)
 	$(VENV)/bin/nao-kick eval --controller wbosc-cmm --episodes 100 --seed 1000 --noise none --ball-obs oracle \

@@ -117,6 +117,8 @@ def test_the_missed_clauses_are_the_success_rule():
                                                              (5, 10, 0.2366, 0.7634), (75, 100, 0.6570, 0.8245)])
 def test_wilson_intervals_match_the_textbook_values(successes, n, low, high):
     assert wilson_interval(successes, n) == pytest.approx((low, high), abs=1e-4)
+    assert (wilson_interval(successes, n)[0] == 0.0) == (successes == 0)  # exactly, not a rounding residue
+    assert (wilson_interval(successes, n)[1] == 1.0) == (successes == n)
 
 
 def test_the_success_rule_holds_the_torso_tilt_to_25_and_10_degrees():
