@@ -77,7 +77,9 @@ def test_the_waiting_kick_skips_the_clearance_search_and_waits_as_the_full_plan_
     kept = controller.search._plan_for(controller.pose, np.array(LOOK_SPOT), math.atan2(sin_d, cos_d),
                                        float(distance), None, None, WAITING_START)[1]
     assert waiting.t_start == kept.t_start == WAITING_START
-    assert waiting.clearance < 0.0 <= kept.clearance  # the full plan had to push its path outboard
+    assert math.isnan(waiting.clearance) and not waiting.reachable  # not measured
+    assert kept.clearance >= 0.0 and any(  # the full plan had to push its path outboard
+        not np.array_equal(kept._key_poses[k], waiting._key_poses[k]) for k in ("retract", "stop"))
     assert (waiting.foot, waiting.foot_speed, waiting.direction) == (kept.foot, kept.foot_speed, kept.direction)
     for t in (0.0, 1.0, 10.0):
         assert waiting.phase(t) == kept.phase(t)

@@ -109,8 +109,8 @@ class KickPlan:
     """A kick in the robot frame: ``foot_reference(t)`` gives the kick sole's position/velocity/acceleration
     and yaw; ``phase(t)`` names the phase; ``single_support(t)`` says whether the kick foot is off the ground.
     Times [s] count from the kick command; the kick starts at ``t_start`` (later after a support step).
-    ``keep_clear=False``: the path is not pushed outboard to keep the feet apart (``clearance`` is measured, and
-    ``reachable`` may be False) — for a plan that only waits and is replaced before it starts.
+    ``keep_clear=False``: the path is not pushed outboard to keep the feet apart (``clearance`` is not measured: NaN,
+    and ``reachable`` is False) — for a plan that only waits and is replaced before it starts.
     ``support_com_x`` [m]: the CoM reference on one leg, ahead of the support sole frame; ``strike_com_shift`` [m] more
     until the wrap-up ends (``com_ahead``; ``hip`` is where the hip stands then)."""
 
@@ -185,9 +185,10 @@ class KickPlan:
         # the foot turns while it moves: push the retract and stop poses outboard until the whole path keeps
         # the kick footprint clear of the support sole (the strike line itself was chosen clear)
         side = 1.0 if foot == "left" else -1.0
-        for _ in range(MAX_OUTBOARD_STEPS):  # (keep_clear=False: measured, not pushed: a plan that only waits)
+        self.clearance = math.nan  # keep_clear=False: not measured (a plan that only waits, made in the cycle)
+        for _ in range(MAX_OUTBOARD_STEPS if keep_clear else 0):
             t_worst, self.clearance = self._worst_clearance(support_xy)
-            if not keep_clear or self.clearance >= 0.0 or self.t_strike <= t_worst <= self.t_through:
+            if self.clearance >= 0.0 or self.t_strike <= t_worst <= self.t_through:
                 break
             self._key_poses["retract" if t_worst < self.t_strike else "stop"][1] += side * OUTBOARD_STEP
             self._build_segments()
@@ -374,15 +375,14 @@ def contact_point(foot: str, ball_xy: np.ndarray, direction: float, support_xy: 
     u = np.array((-d[1], d[0]))  # left of the direction
     side = 1.0 if foot == "left" else -1.0
     base = ball_xy - (nao.BALL_RADIUS + TOE_X) * d  # the sole frame if the ball touched the face at s = 0
-    strike = np.linspace(-PRE_CONTACT, FOLLOW_THROUGH, 10)[:, None] * d  # the whole straight strike must be clear
+    strike = _STRIKE_STEPS * d  # the whole straight strike must be clear
 
     def first_clear(soles: np.ndarray) -> int | None:
         """Index of the first sole position (shape (k, 2)) whose whole strike keeps clear, else None."""
         clear = feet_clearance(foot, soles[:, None, :] + strike, direction, support_xy).min(axis=1) >= 0.0
         return int(np.argmax(clear)) if clear.any() else None
 
-    touch = np.linspace(FACE_Y, FACE_Y - FACE_HALF_WIDTH, 14)  # touch points outboard of the sole frame
-    soles = base - (touch * side)[:, None] * u
+    soles = base - (_TOUCH_POINTS * side)[:, None] * u
     k = first_clear(soles)
     if k is not None:
         return soles[k]
@@ -391,6 +391,10 @@ def contact_point(foot: str, ball_xy: np.ndarray, direction: float, support_xy: 
     soles = soles[-1] + OUTBOARD_STEP * np.arange(1, MAX_OUTBOARD_STEPS + 1)[:, None] * np.array((0.0, side))
     k = first_clear(soles)
     return soles[-1 if k is None else k]
+
+
+_STRIKE_STEPS = np.linspace(-PRE_CONTACT, FOLLOW_THROUGH, 10)[:, None]  # [m] along the strike, from the contact
+_TOUCH_POINTS = np.linspace(FACE_Y, FACE_Y - FACE_HALF_WIDTH, 14)  # [m] touch points outboard of the sole frame
 
 
 def choose_foot(ball_xy: np.ndarray, direction: float, feet_xy: dict[str, np.ndarray]) -> str:

@@ -18,8 +18,8 @@ takes effect ``plan_latency_cycles`` after it was asked for (``planning.py``; th
 plan meanwhile). ``plan_wait=True`` makes a late plan wait for its due cycle, so the commands are exactly those of
 the in-process controller with an ``InlinePlanner`` of the same latency (the parity tests); on the robot a late plan
 takes effect when it arrives (``planner.stats.late``). The first cycle of a kick builds one plan without a search
-and without pushing its path clear of the support foot (the waiting kick, ``KickSearch.waiting_plan``: it never
-starts), ≈ 4 ms.
+and without pushing its path clear of the support foot, nor measuring how close it comes (the waiting kick,
+``KickSearch.waiting_plan``: it never starts): ≈ 1.4 ms on the development machine (``nao-kick bench runtime``).
 """
 
 from __future__ import annotations
