@@ -370,17 +370,22 @@ def _cmd_identify(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from nao_kick.calibration.kick import calibrate_kick
+    from nao_kick.calibration.kick import DELAY_CALIBRATED_TIMINGS, calibrate_kick
     from nao_kick.controllers.kick_calibration import DEFAULT_BALL_OFFSETS, DEFAULT_SPEEDS, default_calibration_path
 
-    if args.out is not None and len(args.balance) > 1:
-        raise ValueError("calibrate-kick --out writes one file: name one --balance")
+    delays = args.extra_delay or ([0, 1] if args.timing in DELAY_CALIBRATED_TIMINGS else [None])
+    if args.out is not None and len(args.balance) * len(delays) > 1:
+        raise ValueError("calibrate-kick --out writes one file: name one --balance and one --extra-delay")
     for balance in args.balance:
-        cal = calibrate_kick(tuple(args.speeds or DEFAULT_SPEEDS), tuple(args.offsets or DEFAULT_BALL_OFFSETS),
-                             balance=balance, timing=args.timing, repeats=args.repeats, workers=args.workers)
-        path = cal.save(args.out or default_calibration_path(balance, args.timing))
-        print(f"wbosc-{balance}: strongest kick {cal.max_distance():.2f} m at the nominal spot; aim offsets "
-              + ", ".join(f"{f} {o:+.1f}°" for f, o in cal.direction_offsets_deg.items()) + f"; wrote {path}")
+        for extra in delays:
+            cal = calibrate_kick(tuple(args.speeds or DEFAULT_SPEEDS), tuple(args.offsets or DEFAULT_BALL_OFFSETS),
+                                 balance=balance, timing=args.timing, repeats=args.repeats, workers=args.workers,
+                                 extra_delay=extra)
+            path = cal.save(args.out or default_calibration_path(balance, args.timing, extra or 0))
+            robots = "any delay" if extra is None else f"+{extra} cycle"
+            print(f"wbosc-{balance} ({robots}): strongest kick {cal.max_distance():.2f} m at the nominal spot; "
+                  "aim offsets " + ", ".join(f"{f} {o:+.1f}°" for f, o in cal.direction_offsets_deg.items())
+                  + f"; wrote {path}")
     return 0
 
 
@@ -550,6 +555,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="ball x offsets from the nominal spot [m] (default: kick_calibration.DEFAULT_BALL_OFFSETS)")
     cal.add_argument("--timing", default="v5", choices=("v5", "v6"), help="timing preset")
     cal.add_argument("--repeats", type=int, default=3, help="kicks per foot and grid point (randomized robots)")
+    cal.add_argument("--extra-delay", type=int, nargs="+", choices=(0, 1), default=None,
+                     help="the robots' extra command delay [cycles], one calibration each (default: 0 and 1 at v5, "
+                          "one of both kinds of robot at v6)")
     cal.add_argument("--workers", type=int, default=1, help="parallel processes")
     cal.add_argument("--out", type=Path, default=None, help="output file (one balance only)")
     cal.set_defaults(func=_cmd_calibrate)

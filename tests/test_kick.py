@@ -231,9 +231,11 @@ def test_the_kick_commands_do_not_chatter_at_v6(position_joints):
     """At the V6 timing (36 ms round trip), nominal noise, a randomized robot: no joint's target jumps back and
     forth from cycle to cycle (RMS second difference over the episode ≤ 0.08 rad; the legs' ≈ 0.02). The hands,
     wrists and forearms are held where they were at the reset (``WboscConfig.position_joints``); driven through
-    the τ → position interface (``()``) their servos chase their own delayed readings (RMS ≈ 0.3 rad)."""
+    the τ → position interface (``()``) their servos chase their own delayed readings (RMS ≈ 0.3 rad). (From the
+    end of the latency probe's wrist step on.)"""
     from nao_kick.controllers.wbosc_kick import POSITION_JOINTS, WboscConfig, WboscKickController
     from nao_kick.robot.action import LOWER, UPPER, action_to_targets
+    from nao_kick.robot.latency import PROBE_CYCLES
     from nao_kick.robot.lola import LOLA_JOINTS
 
     env = NaoKickEnv(timing="v6", ball_obs="oracle", randomize=True, noise="nominal")
@@ -247,7 +249,7 @@ def test_the_kick_commands_do_not_chatter_at_v6(position_joints):
         obs, _, terminated, truncated, info = env.step(actions[-1])
         if terminated or truncated:
             break
-    targets = np.array([action_to_targets(a) for a in actions])
+    targets = np.array([action_to_targets(a) for a in actions])[PROBE_CYCLES:]  # after the latency probe's wrist step
     chatter = dict(zip(LOLA_JOINTS, np.sqrt(np.mean(np.diff(targets, n=2, axis=0) ** 2, axis=0)), strict=True))
     if position_joints is None:
         assert not info["fell"]

@@ -81,19 +81,20 @@ def test_the_controller_uses_its_timing_calibration_or_the_100_hz_one():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("timing", ["v5", "v6"])
+@pytest.mark.parametrize(("timing", "extra_delay"), [("v5", 0), ("v5", 1), ("v6", None)])
 @pytest.mark.parametrize("balance", ["cmm", "cp"])
-def test_shipped_calibration_matches_the_simulator(balance, timing):
-    """Re-measure one grid point (both feet, every repeat, on the calibration's own seeds): the shipped file must
-    describe today's kick (re-run ``nao-kick calibrate-kick [--timing v6]`` after changing the kick, the servos
-    or the ball)."""
+def test_shipped_calibration_matches_the_simulator(balance, timing, extra_delay):
+    """Re-measure one grid point (both feet, every repeat, on the calibration's own seeds and robots of its extra
+    command delay, or of both at v6): the shipped file must describe today's kick (re-run ``nao-kick
+    calibrate-kick [--timing v6]`` after changing the kick, the servos or the ball)."""
     from nao_kick.calibration.kick import _kick_once, calibration_jobs
 
-    cal = KickCalibration.load(default_calibration_path(balance, timing))
+    cal = KickCalibration.load(default_calibration_path(balance, timing, extra_delay or 0))
     assert (tuple(cal.strike_speeds), tuple(cal.ball_offsets_x)) == (DEFAULT_SPEEDS, DEFAULT_BALL_OFFSETS)
+    assert cal.conditions["extra_command_delay"] == ("randomized" if extra_delay is None else extra_delay)
     row, col = cal.ball_offsets_x.index(0.0), len(cal.strike_speeds) // 3
     jobs = [job for job in calibration_jobs(DEFAULT_SPEEDS, DEFAULT_BALL_OFFSETS, balance, timing,
-                                            cal.conditions["repeats"])
+                                            cal.conditions["repeats"], extra_delay)
             if job[1] == 0.0 and job[2] == cal.strike_speeds[col]]
     measured = np.mean([_kick_once(job)[3] for job in jobs])
     assert measured == pytest.approx(cal.rest_distances[row][col], rel=1e-6)
@@ -139,16 +140,18 @@ def test_calibrate_kick_cli_passes_the_grid_and_writes_the_file(tmp_path, monkey
 
     asked = {}
 
-    def fake(speeds, offsets, balance, timing, repeats, workers):
-        asked.update(speeds=speeds, offsets=offsets, balance=balance, timing=timing)
+    def fake(speeds, offsets, balance, timing, repeats, workers, extra_delay):
+        asked.update(speeds=speeds, offsets=offsets, balance=balance, timing=timing, extra_delay=extra_delay)
         return replace(_calibration(), strike_speeds=sorted(speeds), ball_offsets_x=sorted(offsets),
                        rest_distances=[[0.3, 1.0, 2.0, 3.0, 4.0]] * len(offsets))
 
     monkeypatch.setattr(procedure, "calibrate_kick", fake)
     out = tmp_path / "cal.json"
     assert main(["calibrate-kick", "--balance", "cmm", "--speeds", "2.0", "0.4", "0.8", "1.2", "1.6",
-                 "--offsets", "0.04", "-0.1", "0.0", "--timing", "v6", "--out", str(out)]) == 0
+                 "--offsets", "0.04", "-0.1", "0.0", "--timing", "v6", "--extra-delay", "1", "--out", str(out)]) == 0
     assert asked == {"speeds": (2.0, 0.4, 0.8, 1.2, 1.6), "offsets": (0.04, -0.1, 0.0), "balance": "cmm",
-                     "timing": "v6"}
+                     "timing": "v6", "extra_delay": 1}
     assert KickCalibration.load(out).ball_offsets_x == [-0.1, 0.0, 0.04]
     assert "wrote" in capsys.readouterr().out
+    assert main(["calibrate-kick", "--balance", "cmm", "--out", str(out)]) == 2  # --out, and both delays
+    assert "one --extra-delay" in capsys.readouterr().err

@@ -128,7 +128,7 @@ def test_a_bundle_for_another_base_wbosc_is_refused(bundle, tmp_path, monkeypatc
     contract = json.loads((copy / "contract.json").read_text())
     contract["base"]["interface"]["drift_correction"] = 1.0  # a base that fed forward the measured speed at v6
     (copy / "contract.json").write_text(json.dumps(contract))
-    share = BLACKBOX_MEASURED_SPEED_SHARE["v6"]
+    share = BLACKBOX_MEASURED_SPEED_SHARE["v6"][0]  # (the share without an extra cycle of delay)
     started = []
     monkeypatch.setattr(runtime_module, "ProcessPlanner", lambda *a, **k: started.append(a))
     with pytest.raises(ValueError, match=rf"another base WBOSC.*interface.drift_correction: 1.0 → {share}"):

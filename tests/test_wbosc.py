@@ -283,9 +283,9 @@ def test_the_kick_controller_takes_the_measured_speed_share_of_its_timing_unless
     from nao_kick.env.kick_env import NaoKickEnv
     from nao_kick.robot.timing import TIMING_PRESETS, Timing
 
-    assert BLACKBOX_MEASURED_SPEED_SHARE["v5"] == 1.0 and 0.0 < BLACKBOX_MEASURED_SPEED_SHARE["v6"] < 1.0
+    assert BLACKBOX_MEASURED_SPEED_SHARE["v5"][0] == 1.0 and 0.0 < BLACKBOX_MEASURED_SPEED_SHARE["v6"][0] < 1.0
     v6 = TIMING_PRESETS["v6"]
-    for timing, share in (("v5", 1.0), ("v6", BLACKBOX_MEASURED_SPEED_SHARE["v6"]),
+    for timing, share in (("v5", 1.0), ("v6", BLACKBOX_MEASURED_SPEED_SHARE["v6"][0]),
                           (Timing("v7", v6.physics_dt, v6.control_dt, 1, 1), 1.0)):
         spec = NaoKickEnv(timing=timing, ball_obs="oracle", randomize=False, noise="none").robot_spec
         for options, expected in (({}, share), ({"drift_correction": 0.6}, 0.6)):  # an option given wins
@@ -312,18 +312,23 @@ def test_the_base_fingerprint_records_what_the_controller_computes_from(tmp_path
     v5, v6 = base_fingerprint(WboscConfig(), "v5"), base_fingerprint(WboscConfig(), "v6")
     assert json.loads(json.dumps(v6)) == v6  # JSON-valued: a card or contract holds it as it is
     assert fingerprint_differences(v5, base_fingerprint(WboscConfig(), "v5")) == []
-    sha = hashlib.sha256(default_calibration_path("cmm", "v6").read_bytes()).hexdigest()
+    sha = [hashlib.sha256(default_calibration_path("cmm", "v6").read_bytes()).hexdigest()] * 2  # one for both delays
     assert v6["kick_calibration_sha256"] == sha != v5["kick_calibration_sha256"]  # each timing's own calibration
+    (v5_share, v5_late), (v6_share, v6_late) = BLACKBOX_MEASURED_SPEED_SHARE["v5"], BLACKBOX_MEASURED_SPEED_SHARE["v6"]
     assert fingerprint_differences(v5, v6) == [
-        f"interface.drift_correction: 1.0 → {BLACKBOX_MEASURED_SPEED_SHARE['v6']!r}",
+        f"interface.drift_correction: {v5_share!r} → {v6_share!r}",
+        f"interface_with_extra_delay: {[{'drift_correction': v5_late}]!r} → {[{'drift_correction': v6_late}]!r}",
         f"kick_calibration_sha256: {v5['kick_calibration_sha256']!r} → {sha!r}", "timing: 'v5' → 'v6'"]
     changed = tmp_path / "calibration.json"  # one byte of the calibration changed
     changed.write_bytes(default_calibration_path("cmm").read_bytes() + b"\n")
     lines = fingerprint_differences(v5, base_fingerprint(WboscConfig(calibration_path=str(changed)), "v5"))
     assert [line.split(":")[0] for line in lines] == ["kick_calibration_sha256"]  # its content, not where it lies
-    same = tmp_path / "same.json"
-    same.write_bytes(default_calibration_path("cmm").read_bytes())
-    assert base_fingerprint(WboscConfig(calibration_path=str(same)), "v5") == v5
+    same, elsewhere = tmp_path / "same.json", tmp_path / "elsewhere.json"
+    for path in (same, elsewhere):
+        path.write_bytes(default_calibration_path("cmm").read_bytes())
+    custom = base_fingerprint(WboscConfig(calibration_path=str(same)), "v5")
+    assert custom == base_fingerprint(WboscConfig(calibration_path=str(elsewhere)), "v5")
+    assert custom["kick_calibration_sha256"] == [v5["kick_calibration_sha256"][0]] * 2  # one file for every delay
     numpy = base_fingerprint(WboscConfig(interface_options={"drift_correction": np.float32(0.5)}), "v5")
     assert numpy["interface"]["drift_correction"] == 0.5 and isinstance(numpy["interface"]["drift_correction"], float)
     with pytest.raises(TypeError, match="cannot hold"):  # not its str: a value JSON cannot hold is an error

@@ -3,6 +3,8 @@ state estimator, and whole controller steps."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -13,6 +15,7 @@ from nao_kick.controllers.tasks import ComTask, FrameTask, MomentumTask, Orienta
 from nao_kick.controllers.wbosc import solve
 from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController, sole_cop_box
 from nao_kick.env.kick_env import NaoKickEnv
+from nao_kick.env.randomization import DomainRandomization
 from nao_kick.env.scenario import KickTask
 from nao_kick.robot import nao_v5 as nao
 from nao_kick.robot.dynamics import NaoDynamics
@@ -230,8 +233,12 @@ CYCLE_VARIANTS = {"cmm-blackbox": ("v5", False, "oracle", {}),
                   "support-cop-bounded": ("v5", False, "oracle", {"support_cop_margin": 0.0}),
                   "vision-model-support-steps": ("v5", False, "vision_model",
                                                  {"support_steps": ((0.02, 0.0), (-0.03, 0.0))}),
-                  "far-ball": ("v5", False, "oracle", {})}
+                  "far-ball": ("v5", False, "oracle", {}),
+                  "one-cycle-more-latency": ("v5", False, "oracle", {})}
 VARIANT_BALLS = {"far-ball": (0.305, -0.06)}  # [m] robot frame (the others: NEAR_BALL); far: the strike's CoM shift
+# a robot of one cycle more command delay: the latency probe finds it, the measured speed share and the calibration
+# change a few cycles in (the others: v1's randomization draws the delay)
+VARIANT_DELAYS = {"one-cycle-more-latency": 1}
 NEAR_BALL = (0.25, -0.06)
 
 
@@ -248,7 +255,9 @@ def test_compiled_and_python_controllers_command_the_same_kick_through_contact_t
     lean back and fall after the contact), and its solve then turns rounding into actions between the joint
     limits."""
     timing, stiffness, ball_obs, settings = CYCLE_VARIANTS[variant]
-    env = NaoKickEnv(ball_obs=ball_obs, randomize=True, timing=timing, noise="nominal", control_stiffness=stiffness,
+    extra = VARIANT_DELAYS.get(variant)
+    robots = True if extra is None else dataclasses.replace(DomainRandomization(), extra_command_delay=(extra, extra))
+    env = NaoKickEnv(ball_obs=ball_obs, randomize=robots, timing=timing, noise="nominal", control_stiffness=stiffness,
                      max_episode_s=4.5)
     python, mirror = (WboscKickController(env.robot_spec, WboscConfig(backend=b, **settings))
                       for b in ("python", "compiled"))
@@ -279,6 +288,7 @@ def test_compiled_and_python_controllers_command_the_same_kick_through_contact_t
     if python.config.balance_enabled and python.config.torso_gains is not None:  # past the plan (without the
         assert steps * env.dt > python.plan.t_done  # torso task the robot may lean back and fall after the contact)
     assert mirror.failures == python.failures == 0
+    assert mirror.extra_delay == python.extra_delay == (extra if extra is not None else python.extra_delay)
     if python.step is None:  # (a support step moves the ball's offset)
         assert (python.plan.strike_com_shift > 0.0) == (variant in VARIANT_BALLS)
     env.close()

@@ -2,13 +2,16 @@
 each foot's mean direction offset (``nao_kick.controllers.kick_calibration`` describes the file).
 
 Measured under v1's conditions, on seeds no evaluation uses: the randomized robot (``DomainRandomization``
-defaults), nominal sensor noise and the ``vision_model`` ball (the rendered vision's fitted error model, fast),
+defaults; at the timings of ``DELAY_CALIBRATED_TIMINGS`` but for the extra command delay: a calibration each for
+robots of 0 and of 1 cycle more than the timing's, and the kick controller measures the robot's own at the kick's
+start), nominal sensor noise and the ``vision_model`` ball (the rendered vision's fitted error model, fast),
 every grid point kicked ``repeats`` times with each foot on seeds from ``CALIBRATION_SEED`` (each kick its own
 robot, noise and ball error); the rest distance is the mean over those kicks, the ball's simulated rest point.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import multiprocessing
 from collections.abc import Callable
@@ -34,7 +37,15 @@ if TYPE_CHECKING:
 # Calibration seeds start here: the evaluations and protocols use seeds below 100 000 (README, "Seeds").
 CALIBRATION_SEED = 900_000
 CONDITIONS = {"noise": "nominal", "ball_obs": "vision_model", "randomize": True}
-Job = tuple[str, float, float, str, str, int]  # foot, ball offset [m], strike speed [m/s], balance, timing, seed
+Job = tuple[str, float, float, str, str, int | None, int]  # foot, ball offset [m], strike speed [m/s], balance,
+# timing, extra command delay [cycles] (None: the randomization's), seed
+# The timings whose kicks are calibrated per extra command delay. At v5 a calibration of its own for the robots of
+# one cycle more (and the black box's measured speed share for them, wbosc_kick.BLACKBOX_MEASURED_SPEED_SHARE) took
+# v1's defaults on the tuning seeds 5000–5399 (vision_model) from 59.75 % to 67.5 % success (51 kicks won, 20 lost,
+# exact McNemar p = 3·10⁻⁴; the delayed robots 51.9 → 65.4 %, the others 68.2 → 69.8 %), falls 0.75 → 0.25 %. At v6
+# it lost: 50.5 → 46 % (the delayed robots 45.2 → 37.5 %: their own curves, 6 noisy kicks a point, peak at 1.1–2.4
+# m), so v6 keeps one calibration of both kinds of robot.
+DELAY_CALIBRATED_TIMINGS = ("v5",)
 
 
 def straight_kick(foot: str, ball_offset_x: float, seed: int, timing: str | Timing, config: WboscConfig,
@@ -69,32 +80,41 @@ def straight_kick(foot: str, ball_offset_x: float, seed: int, timing: str | Timi
 def _kick_once(job: Job) -> tuple[str, float, float, float, float, bool]:
     """One straight kick: (foot, ball offset, strike speed, rest distance [m], direction offset [deg], fell)."""
     from nao_kick.controllers.wbosc_kick import WboscConfig
+    from nao_kick.env.randomization import DomainRandomization
 
-    foot, offset, speed, balance, timing, seed = job
+    foot, offset, speed, balance, timing, extra_delay, seed = job
+    robots = DomainRandomization() if extra_delay is None else dataclasses.replace(
+        DomainRandomization(), extra_command_delay=(extra_delay, extra_delay))
     info = straight_kick(foot, offset, seed, timing, WboscConfig(balance=balance, strike_speed=speed,
-                                                                 aim_correction=False))
+                                                                 aim_correction=False), robots)
     return foot, offset, speed, float(info["ball_travel_m"]), float(info["direction_offset_deg"]), bool(info["fell"])
 
 
 def calibration_jobs(speeds: tuple[float, ...], offsets: tuple[float, ...], balance: str, timing: str,
-                     repeats: int) -> list[Job]:
+                     repeats: int, extra_delay: int | None = None) -> list[Job]:
     """Every (foot, offset, speed) kicked ``repeats`` times, each on its own seed."""
     grid = [(foot, o, s) for o in offsets for s in speeds for foot in ("left", "right") for _ in range(repeats)]
-    return [(foot, o, s, balance, timing, CALIBRATION_SEED + k) for k, (foot, o, s) in enumerate(grid)]
+    return [(foot, o, s, balance, timing, extra_delay, CALIBRATION_SEED + k) for k, (foot, o, s) in enumerate(grid)]
 
 
 def calibrate_kick(speeds: tuple[float, ...] = DEFAULT_SPEEDS, offsets: tuple[float, ...] = DEFAULT_BALL_OFFSETS,
                    balance: str = "cmm", timing: str = "v5", repeats: int = 3, workers: int = 1,
-                   progress: bool = True) -> KickCalibration:
-    """Run the calibration procedure (module docstring) on the simulator."""
+                   progress: bool = True, extra_delay: int | None = None) -> KickCalibration:
+    """Run the calibration procedure (module docstring) on the simulator, on robots of ``extra_delay`` cycles more
+    command delay than ``timing``'s (None: of both, as the randomization draws them)."""
     from nao_kick.controllers.wbosc_kick import WboscConfig
+    from nao_kick.robot.latency import MAX_EXTRA_CYCLES
 
     if repeats < 1:
         raise ValueError(f"repeats must be ≥ 1, got {repeats}")
+    if extra_delay is not None and not 0 <= extra_delay <= MAX_EXTRA_CYCLES:
+        raise ValueError(f"extra_delay must be 0…{MAX_EXTRA_CYCLES} cycles or None, got {extra_delay}")
     speeds = tuple(sorted(float(s) for s in speeds))
     offsets = tuple(sorted(float(o) for o in offsets))
-    jobs = calibration_jobs(speeds, offsets, balance, timing, repeats)
-    bar = tqdm(total=len(jobs), desc=f"calibrate wbosc-{balance} ({timing})", unit="kick", disable=not progress)
+    jobs = calibration_jobs(speeds, offsets, balance, timing, repeats, extra_delay)
+    robots = "any delay" if extra_delay is None else f"+{extra_delay} cycle"
+    bar = tqdm(total=len(jobs), desc=f"calibrate wbosc-{balance} ({timing}, {robots})", unit="kick",
+               disable=not progress)
     results = []
     if workers == 1:
         for job in jobs:
@@ -122,6 +142,7 @@ def calibrate_kick(speeds: tuple[float, ...] = DEFAULT_SPEEDS, offsets: tuple[fl
         direction_offsets_deg={foot: float(np.mean(a)) if a else 0.0 for foot, a in aims.items()},
         fall_rates=[[float(np.mean(falls[(o, s)])) for s in speeds] for o in offsets],
         conditions={"controller": f"wbosc-{balance}", "timing": timing,
+                    "extra_command_delay": "randomized" if extra_delay is None else extra_delay,
                     "support_cop_margin": measured.support_cop_margin, "strike_com_shift": measured.strike_com_shift,
                     **CONDITIONS, "repeats": repeats,
                     "seeds": [CALIBRATION_SEED, CALIBRATION_SEED + len(jobs) - 1],

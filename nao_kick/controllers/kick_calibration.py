@@ -13,8 +13,11 @@ beyond the strongest kick get its strike speed. ``aim_offset_deg(foot)`` is the 
 planner aims that much the other way.
 
 Stored per balance controller and timing preset in ``nao_kick/models/wbosc/kick_calibration_<balance>[_<timing>].json``
-(a timing without its own file uses the 100 Hz v5 one); ``nao-kick calibrate-kick [--timing v6]`` regenerates
-them (re-run it after changing the kick, the servo model or the ball).
+and, at the timings of ``nao_kick.calibration.kick.DELAY_CALIBRATED_TIMINGS``, per extra command delay (robots one
+control cycle slower than their timing kick differently; the controller measures it, ``nao_kick.robot.latency``):
+``…_delay1.json`` for the slower robots (a timing without its own files uses the 100 Hz v5 ones; a delay without
+its own, the timing's file); ``nao-kick calibrate-kick [--timing v6]`` regenerates them (re-run it after changing
+the kick, the servo model or the ball).
 """
 
 from __future__ import annotations
@@ -123,8 +126,10 @@ def nondecreasing_fit(values: list[float] | np.ndarray) -> np.ndarray:
     return np.concatenate([np.full(int(count), total / count) for total, count in blocks]) if blocks else np.empty(0)
 
 
-def default_calibration_path(balance: str, timing: str = "v5") -> Path:
+def default_calibration_path(balance: str, timing: str = "v5", extra_delay: int = 0) -> Path:
     """The shipped calibration of the WBOSC kick with balance controller ``balance`` ("cmm" | "cp") at the
-    timing preset ``timing`` (v5: ``kick_calibration_<balance>.json``, else ``…_<balance>_<timing>.json``)."""
-    name = f"kick_calibration_{balance}.json" if timing == "v5" else f"kick_calibration_{balance}_{timing}.json"
-    return Path(str(resources.files("nao_kick.models") / "wbosc" / name))
+    timing preset ``timing`` on robots of ``extra_delay`` cycles more command delay (v5, none:
+    ``kick_calibration_<balance>.json``, else ``…_<balance>[_<timing>][_delay<k>].json``)."""
+    name = "_".join([f"kick_calibration_{balance}"] + ([timing] if timing != "v5" else [])
+                    + ([f"delay{extra_delay}"] if extra_delay else []))
+    return Path(str(resources.files("nao_kick.models") / "wbosc" / f"{name}.json"))

@@ -228,6 +228,9 @@ class KickCycle {
     waited_ = {false, false};
   }
 
+  // the black box's measured share of the fed-forward speed from now on (the latency probe's answer)
+  void set_drift_correction(double share) { c_.drift_correction = share; }
+
   void set_plan(const KickSpec& kick, const std::optional<StepSpec>& step) {
     const auto& [foot, t_start, t_lift, t_retracted, t_strike, t_through, t_wrapped, t_recovered, t_landed, t_placed,
                  shift, unshift, direction, support_com_x, strike_com_shift, sole_start, ball_xy, segments, pitch_segments] = kick;

@@ -93,13 +93,15 @@ class StandingPose:
 class PlanRequest:
     """What a plan search is asked: ``ball_xy`` [m] (robot frame; None: not seen yet, assumed at ``LOOK_SPOT``),
     the command (cos, sin of the direction, distance [m]), the kick foot to keep (None: free), the support step
-    under way whose kick alone is remade (None: the step is free too), and the kick's start [s] (plan time)."""
+    under way whose kick alone is remade (None: the step is free too), the kick's start [s] (plan time), and the
+    robot's extra command delay [cycles] (``nao_kick.robot.latency``: the calibration measured with it plans)."""
 
     ball_xy: np.ndarray | None
     command: np.ndarray
     foot: str | None = None
     step: SupportStep | None = None
     t_start: float = 0.0
+    extra_delay: int = 0
 
     @property
     def ball(self) -> np.ndarray:
@@ -107,11 +109,18 @@ class PlanRequest:
 
 
 class KickSearch:
-    """The plan search of a WBOSC kick configuration (``WboscConfig``) with its kick calibration (None: the
-    config needs none)."""
+    """The plan search of a WBOSC kick configuration (``WboscConfig``) with its kick calibrations, one per extra
+    command delay [cycles] from 0 (None: the config needs none); ``calibration`` is the one of the request being
+    planned (of no extra delay outside a search)."""
 
-    def __init__(self, config: WboscConfig, calibration: KickCalibration | None) -> None:
-        self.config, self.calibration = config, calibration
+    def __init__(self, config: WboscConfig, calibrations: tuple[KickCalibration, ...] | None) -> None:
+        self.config, self.calibrations = config, calibrations
+        self.calibration = calibrations[0] if calibrations else None
+
+    def _use_calibration(self, extra_delay: int) -> None:
+        """Plan with the calibration of ``extra_delay`` cycles (the last one for a longer delay)."""
+        if self.calibrations:
+            self.calibration = self.calibrations[min(max(extra_delay, 0), len(self.calibrations) - 1)]
 
     def plan(self, request: PlanRequest, pose: StandingPose) -> tuple[SupportStep | None, KickPlan]:
         """The support step (or None) and the kick plan for the request.
@@ -127,6 +136,7 @@ class KickSearch:
         Outward steps (room for outward kicks) were tried and left out: with the CoM over the stance foot the
         stepping leg's ankle roll reaches its limit (−22.8°) at 2 cm, the foot lands tilted and rolls under
         load; moving the CoM inward far enough takes the capture point out of the sole."""
+        self._use_calibration(request.extra_delay)
         ball, t_start, kept = request.ball, request.t_start, request.foot
         cos_d, sin_d, distance = request.command
         commanded, distance = math.atan2(sin_d, cos_d), float(distance)
@@ -200,6 +210,7 @@ class KickSearch:
         """One kick (no search) planned at ``LOOK_SPOT`` that waits (``WAITING_START``): what a controller whose
         planner has a latency holds until its first plan is due (it stands and looks for the ball). It is made in
         the control cycle, so cheaply: its path is not pushed clear of the support foot (it never starts)."""
+        self._use_calibration(0)  # (made at the reset, before the robot's latency is measured)
         cos_d, sin_d, distance = command
         return None, self._plan_for(pose, np.array(LOOK_SPOT), math.atan2(sin_d, cos_d), float(distance), None, None,
                                     WAITING_START, waiting=True)[1]

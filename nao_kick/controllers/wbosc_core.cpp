@@ -141,6 +141,7 @@ PYBIND11_MODULE(_wbosc_core, m) {
       .def(py::init<NaoCore&, CycleConfig>(), py::arg("core"), py::arg("config"), py::keep_alive<1, 2>())
       .def("reset", &KickCycle::reset, py::arg("left_xy"), py::arg("right_xy"), py::arg("com_height"))
       .def("set_plan", &KickCycle::set_plan, py::arg("kick"), py::arg("step"))
+      .def("set_drift_correction", &KickCycle::set_drift_correction, py::arg("share"))
       .def("references", &KickCycle::references, py::arg("t"))
       .def("act", &KickCycle::act, py::arg("obs"))
       .def("plan_time", &KickCycle::plan_time, py::arg("t"), py::arg("down"))

@@ -48,9 +48,10 @@ from nao_kick.controllers.support_step import StepTiming, SupportStep
 from nao_kick.controllers.tasks import FrameTask, OrientationTask, PostureTask
 from nao_kick.controllers.wbosc import solve
 from nao_kick.robot import nao_v5 as nao
-from nao_kick.robot.action import HOME, LOWER, UPPER, targets_to_action
+from nao_kick.robot.action import HOME, LOWER, UPPER, action_to_targets, targets_to_action
 from nao_kick.robot.dynamics import NaoDynamics
 from nao_kick.robot.estimation import StateEstimator
+from nao_kick.robot.latency import MAX_EXTRA_CYCLES, LatencyProbe
 from nao_kick.robot.lola import LOLA_JOINTS, NUM_LOLA_JOINTS
 from nao_kick.robot.spec import RobotSpec
 
@@ -72,9 +73,14 @@ MAX_TOUCHDOWN_WAIT = 0.5  # [s] the longest the plan waits for a late foot to to
 # latency chatter on their feet and fall (`nao-kick bench latency`); blended, v1's defaults on the tuning seeds
 # 5000–5099 at v6 went from 30 % success, 14 % falls to 46 % / 6 % (share 0.35; 0.5: 38 % / 3 %; 0.2: 41 % / 11 %),
 # recalibrated. At v5 the blend fell more (0.35: 46 % / 6 %, 0.5: 50 % / 5 % against the measured speed's 45 % / 0 %):
-# there it stays 1. (0.35 for the most success; tuned with wbosc-cmm, applied to wbosc-cp too.) Keyed by the timing's
-# name, as the kick calibrations are: a Timing of another name feeds forward the measured speed.
-BLACKBOX_MEASURED_SPEED_SHARE = {"v5": 1.0, "v6": 0.35}
+# there it stays 1. (0.35 for the most success; tuned with wbosc-cmm, applied to wbosc-cp too.) Per extra cycle of
+# command delay (the latency probe's answer, WboscConfig.latency_probe): at v5 a robot of one cycle more kicked a third
+# less far on the measured speed (straight kicks at a 1.4 m/s plan, the nominal spot, noise none, seeds 5000–5059: 1.65
+# against 2.48 m; with 0.35 2.68 m, 0.6 1.97 m) — with 0.6 and a calibration of its own v1's defaults on the tuning
+# seeds 5000–5199 (vision_model, the true delay given) went from 61 % success, 1 % falls to 72.5 % / 0 % (0.35: 69 %
+# / 0 %), the delayed robots from 50.5 % to 70.5 %. Keyed by the timing's name, as the kick calibrations are: a Timing
+# of another name feeds forward the measured speed.
+BLACKBOX_MEASURED_SPEED_SHARE = {"v5": (1.0, 0.6), "v6": (0.35, 0.35)}  # per extra command delay: 0, 1 cycles
 POSITION_JOINTS = ("LElbowYaw", "RElbowYaw", "LWristYaw", "RWristYaw", "LHand", "RHand")  # see WboscConfig
 CROUCH = 0.025  # [m] the CoM is lowered this much on one leg: the lower hip gives the kick leg its reach
 # Each balance controller's kick timing (WboscConfig.timing None). The centroidal-momentum balance shifts the weight
@@ -150,7 +156,10 @@ class WboscConfig:
     contact_gains: tuple[float, float] = (100.0, 20.0)  # [1/s², 1/s] the feet on the ground held to where they
     # stand (flat, where they touched down): the support constraint's stabilization (see _contact_accelerations)
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface (the black box's
-    # drift_correction: BLACKBOX_MEASURED_SPEED_SHARE of the timing unless given)
+    # drift_correction: BLACKBOX_MEASURED_SPEED_SHARE of the timing and the measured latency unless given)
+    latency_probe: bool = True  # measure the robot's command latency at the kick's start (nao_kick.robot.latency:
+    # a wrist yaw stepped for 4 cycles) and kick as calibrated for it: the black box's measured speed share and the
+    # kick calibration of that many extra cycles; False: the timing's nominal latency throughout
     damping_compensation: float = 0.7  # the share of the identified servo damping D the interface feeds forward
     # (q_des = q + (τ + c·D·q̇)/K). With all of it the kick fell in 16 % of v1's default episodes (seeds
     # 5000–5079), with 0.85 / 0.7 / 0.5 in 6 / 3 / 4 %, success 21 / 25 / 23 / 20 % (the velocity feed-forward
@@ -218,14 +227,16 @@ class WboscConfig:
 INTERFACES = {"blackbox": BlackBoxInterface, "integration": IntegrationInterface}  # WboscConfig.interface
 
 
-def interface_arguments(config: WboscConfig, timing: str) -> dict:
-    """The τ → position interface's keyword arguments at the timing preset named ``timing``, every one resolved:
-    its defaults, the black box's ``BLACKBOX_MEASURED_SPEED_SHARE`` of the timing (1 for a timing of no preset),
-    then ``config.interface_options``."""
+def interface_arguments(config: WboscConfig, timing: str, extra_delay: int = 0) -> dict:
+    """The τ → position interface's keyword arguments at the timing preset named ``timing`` on a robot of
+    ``extra_delay`` cycles more command delay, every one resolved: its defaults, the black box's
+    ``BLACKBOX_MEASURED_SPEED_SHARE`` of the timing and delay (1 for a timing of no preset), then
+    ``config.interface_options``."""
     parameters = list(inspect.signature(INTERFACES[config.interface]).parameters.values())[1:]  # after the gains
     arguments = {p.name: p.default for p in parameters}
     if config.interface == "blackbox":
-        arguments["drift_correction"] = BLACKBOX_MEASURED_SPEED_SHARE.get(timing, 1.0)
+        shares = BLACKBOX_MEASURED_SPEED_SHARE.get(timing, (1.0,))
+        arguments["drift_correction"] = shares[min(extra_delay, len(shares) - 1)]
     unknown = sorted(set(config.interface_options) - set(arguments))
     if unknown:
         raise ValueError(f"interface_options: {unknown} are not arguments of the {config.interface} interface "
@@ -233,30 +244,39 @@ def interface_arguments(config: WboscConfig, timing: str) -> dict:
     return {**arguments, **config.interface_options}
 
 
-def calibration_path(config: WboscConfig, timing: str) -> Path | None:
-    """The kick calibration the controller loads at the timing preset ``timing``: ``config.calibration_path``, else
-    the shipped one of its balance controller and timing, else the 100 Hz one; None where the config needs none (a
-    fixed strike speed, no aim correction)."""
+def calibration_paths(config: WboscConfig, timing: str) -> tuple[Path, ...] | None:
+    """The kick calibrations the controller loads at the timing preset ``timing``, one per extra command delay
+    (0 … ``MAX_EXTRA_CYCLES``): ``config.calibration_path`` for every delay, else the shipped one of its balance
+    controller, timing and delay, else its timing's one (of both kinds of robot: v6), else the 100 Hz ones (a timing
+    of no preset); None where the config needs none (a fixed strike speed, no aim correction)."""
     if config.strike_speed is not None and not config.aim_correction:
         return None
     if config.calibration_path:
-        return Path(config.calibration_path)
-    own = default_calibration_path(config.balance, timing)
-    return own if own.exists() else default_calibration_path(config.balance)
+        return (Path(config.calibration_path),) * (MAX_EXTRA_CYCLES + 1)
+
+    def shipped(extra: int) -> Path:
+        candidates = [default_calibration_path(config.balance, t, e) for t in dict.fromkeys((timing, "v5"))
+                      for e in dict.fromkeys((extra, 0))]
+        return next((path for path in candidates if path.exists()), candidates[-1])
+
+    return tuple(shipped(extra) for extra in range(MAX_EXTRA_CYCLES + 1))
 
 
 def base_fingerprint(config: WboscConfig, timing: str) -> dict:
     """What the WBOSC kick computes from besides its code, JSON-valued: the configuration, the interface's arguments
-    at the timing preset ``timing`` (``interface_arguments``), and the SHA-256 of the servo identification and the
-    kick calibration it loads. A residual holds only on the base it was trained on: policy cards and robot bundles
-    record this, and what runs them compares it (``check_base``)."""
-    path = calibration_path(config, timing)
+    at the timing preset ``timing`` per extra command delay (``interface_arguments``), and the SHA-256 of the servo
+    identification and of the kick calibrations it loads (one per extra delay). A residual holds only on the base it
+    was trained on: policy cards and robot bundles record this, and what runs them compares it (``check_base``)."""
+    paths = calibration_paths(config, timing)
     fields = dataclasses.asdict(config)
     del fields["calibration_path"]  # where the file lies is no matter: its hash is recorded
+    per_delay = [interface_arguments(config, timing, extra) for extra in range(MAX_EXTRA_CYCLES + 1)]
     fingerprint = {"config": fields, "timing": timing,
-                   "interface": {"kind": config.interface, **interface_arguments(config, timing)},
+                   "interface": {"kind": config.interface, **per_delay[0]},
+                   "interface_with_extra_delay": per_delay[1:],
                    "servo_gains_sha256": hashlib.sha256(default_gains_path().read_bytes()).hexdigest(),
-                   "kick_calibration_sha256": None if path is None else hashlib.sha256(path.read_bytes()).hexdigest()}
+                   "kick_calibration_sha256": None if paths is None else [
+                       hashlib.sha256(path.read_bytes()).hexdigest() for path in paths]}
     return json.loads(json.dumps(fingerprint, default=_json_scalar))
 
 
@@ -340,9 +360,15 @@ class WboscKickController:
         self._time_index = self._slices["time"].start
         self._visible_index = self._slices["ball_visible"].start
         self._ball_index = self._slices["ball_position"].start
-        path = calibration_path(self.config, spec.timing)
-        self.calibration = KickCalibration.load(path) if path is not None else None
-        self.search = KickSearch(self.config, self.calibration)
+        paths = calibration_paths(self.config, spec.timing)
+        self.calibrations = tuple(KickCalibration.load(p) for p in paths) if paths is not None else None
+        self.search = KickSearch(self.config, self.calibrations)
+        # the black box's measured speed share per extra command delay (None: the interface's own, throughout)
+        self._shares = (tuple(interface_arguments(self.config, spec.timing, e)["drift_correction"]
+                              for e in range(MAX_EXTRA_CYCLES + 1))
+                        if self.config.interface == "blackbox" and self.config.latency_probe else None)
+        self._probe_index = self._slices["joint_position"].start + LatencyProbe.joint
+        self.extra_delay = 0  # [cycles] the robot's command delay beyond its timing's (the probe's answer)
         self.planner = planner if planner is not None else InlinePlanner()
         self.planner.start(self.search)
         self._stiffness_action = np.ones(spec.action_size - NUM_LOLA_JOINTS) if spec.control_stiffness else None
@@ -397,6 +423,23 @@ class WboscKickController:
             planner.reset(self.pose)
 
     @property
+    def calibration(self) -> KickCalibration | None:
+        """The kick calibration of the robot's measured latency (``extra_delay``)."""
+        return self.calibrations[self.extra_delay] if self.calibrations else None
+
+    def _use_latency(self, extra_delay: int) -> None:
+        """Kick as calibrated for ``extra_delay`` extra cycles of command delay from this cycle on: the black box's
+        measured speed share now, the kick calibration from the next plan (asked for now if the ball is seen)."""
+        self.extra_delay = extra_delay
+        if self._shares is not None:
+            share = self._shares[extra_delay]
+            if self.cycle is not None:
+                self.cycle.set_drift_correction(share)
+            else:
+                self.interface.alpha = share
+        self._latency_replan = self._ball_seen
+
+    @property
     def planner_errors(self) -> int:
         """Plan searches of this episode that failed (``PlannerError``: the kick went on with its plan)."""
         return self._planner_errors
@@ -425,6 +468,12 @@ class WboscKickController:
         self._waiting_since: float | None = None  # [s] since when a late foot is awaited
         self._waited = [False, False]  # the kick's put-down, the support step's: its wait is over
         self._ball_seen = bool(o["ball_visible"][0] > 0)
+        self._use_latency(0)  # until the probe has measured it
+        self._latency_replan = False  # (a re-plan asked for by a new latency: for the plan of the old one)
+        self._probe = (LatencyProbe(self.spec.command_delay_cycles + self.spec.sensor_delay_cycles + 1)
+                       if self.config.latency_probe else None)
+        if self._probe is not None:
+            self._probe.start(float(o["joint_position"][LatencyProbe.joint]))
         self._cycle = 0  # control cycles since the reset (the planner's clock)
         self._planner_errors = 0
         latency = self.planner.latency_cycles
@@ -462,12 +511,26 @@ class WboscKickController:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         t = float(obs[self._time_index])
+        probing = self._probe is not None and self._probe.active
+        if probing and self._cycle > 0:  # this reading came after the command of the cycle before
+            extra = self._probe.observe(self._cycle - 1, obs.item(self._probe_index))
+            if extra:
+                self._use_latency(extra)
         self._replan(obs, t)
         self._take_plan(t)
         self._cycle += 1
         action = self.cycle.act(obs) if self.cycle is not None else self._python_cycle(obs, t)
         action[self._position_joints] = self._held_action
+        if probing:
+            self._probe_command(action)
         return action
+
+    def _probe_command(self, action: np.ndarray) -> None:
+        """Step the latency probe's joint in this cycle's ``action`` (in place) as the probe asks."""
+        j = LatencyProbe.joint
+        targets = action_to_targets(action[:NUM_LOLA_JOINTS].astype(np.float64))
+        targets[j] = self._probe.target(self._cycle - 1, targets[j])
+        action[j] = targets_to_action(targets)[j]
 
     def _python_cycle(self, obs: np.ndarray, t: float) -> np.ndarray:
         """The control cycle in Python (the compiled cycle's reference): the action for ``obs`` at time t [s]."""
@@ -513,12 +576,15 @@ class WboscKickController:
             return
         if not self._ball_seen:  # first sight: the kick starts when its plan takes effect
             self._ball_seen = True
+            self._latency_replan = False
             self._submit(self._parse(obs), t_start=t - self.plan_delay + self.planner.latency_cycles
                          * self.spec.control_dt)
             return
         x, y = self._plan_ball
-        if math.hypot(obs.item(self._ball_index) - x, obs.item(self._ball_index + 1) - y) <= REPLAN_DISTANCE:
+        moved = math.hypot(obs.item(self._ball_index) - x, obs.item(self._ball_index + 1) - y) > REPLAN_DISTANCE
+        if not (moved or self._latency_replan):
             return
+        self._latency_replan = False
         t -= self.plan_delay
         first = self.step if self.step is not None else self.plan
         if t < first.t_lift:
@@ -530,7 +596,8 @@ class WboscKickController:
                 t_start: float = 0.0) -> None:
         ball = o["ball_position"].copy() if o["ball_visible"][0] > 0 else None
         try:
-            self.planner.submit(PlanRequest(ball, o["command"].copy(), foot, step, t_start), self._cycle)
+            self.planner.submit(PlanRequest(ball, o["command"].copy(), foot, step, t_start, self.extra_delay),
+                                self._cycle)
         except PlannerError:  # (a planner process that has died) the kick goes on with its plan
             self._planner_failed()
 

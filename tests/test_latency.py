@@ -1,0 +1,124 @@
+"""The latency probe: it reads the robot's extra command delay from its own wrist, and the kick uses what it read."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from nao_kick.controllers.kick_calibration import default_calibration_path
+from nao_kick.controllers.kick_search import PlanRequest
+from nao_kick.controllers.wbosc_kick import (
+    BLACKBOX_MEASURED_SPEED_SHARE,
+    WboscConfig,
+    WboscKickController,
+    calibration_paths,
+)
+from nao_kick.env.kick_env import NaoKickEnv
+from nao_kick.env.randomization import DomainRandomization
+from nao_kick.robot.latency import (
+    MAX_EXTRA_CYCLES,
+    PROBE_CYCLES,
+    PROBE_RAD,
+    PROBE_THRESHOLD_RAD,
+    LatencyProbe,
+)
+
+MOVED, STILL = 1.0 + 2 * PROBE_THRESHOLD_RAD, 1.0 + 0.5 * PROBE_THRESHOLD_RAD  # [rad] readings; the start is 1.0
+
+
+def _answer(probe: LatencyProbe, readings: list[float]) -> tuple[int | None, int | None]:
+    """(the answer, the cycle after whose command it came) for ``readings`` after the commands 0, 1, …"""
+    probe.start(1.0)
+    for cycle, reading in enumerate(readings):
+        answer = probe.observe(cycle, reading)
+        if answer is not None:
+            return answer, cycle
+    return None, None
+
+
+@pytest.mark.parametrize("round_trip", [2, 3])  # v5, v6
+@pytest.mark.parametrize("extra", range(MAX_EXTRA_CYCLES + 1))
+def test_the_probe_reads_the_extra_delay_from_the_first_reading_that_moved(round_trip, extra):
+    first = round_trip - 1 + extra  # the first reading that shows the step
+    readings = [MOVED] + [STILL] * (first - 1) + [MOVED] * 4  # a reading before the step can show is not looked at
+    assert _answer(LatencyProbe(round_trip), readings) == (extra, first)
+
+
+def test_a_later_answer_reads_as_the_most_and_no_answer_as_none():
+    probe = LatencyProbe(2)
+    assert _answer(probe, [STILL] * (1 + MAX_EXTRA_CYCLES + 1) + [MOVED]) == (MAX_EXTRA_CYCLES, 3)
+    assert not probe.active and probe.observe(4, MOVED) is None  # it answers once
+    never = LatencyProbe(2)
+    answer, cycle = _answer(never, [STILL] * 20)
+    assert answer == 0 and cycle == never.last_reading and cycle >= PROBE_CYCLES  # the step was surely visible by then
+
+
+def test_the_probe_steps_its_joint_for_its_cycles_only_and_refuses_a_bad_round_trip():
+    probe = LatencyProbe(2)
+    assert [probe.target(k, 0.3) for k in range(PROBE_CYCLES + 2)] == pytest.approx(
+        [0.3 + PROBE_RAD] * PROBE_CYCLES + [0.3, 0.3])
+    with pytest.raises(ValueError, match="round_trip_cycles"):
+        LatencyProbe(0)
+
+
+def _robot(timing: str, extra: int, noise: str = "harsh") -> NaoKickEnv:
+    robots = dataclasses.replace(DomainRandomization(), extra_command_delay=(extra, extra))
+    return NaoKickEnv(timing=timing, noise=noise, ball_obs="oracle", randomize=robots)
+
+
+@pytest.mark.parametrize("backend", ["python", "compiled"])
+@pytest.mark.parametrize("timing", ["v5", "v6"])
+@pytest.mark.parametrize("extra", [0, 1])
+def test_the_kick_measures_the_robots_latency_and_feeds_forward_its_share(backend, timing, extra):
+    """On randomized robots with harsh encoder noise the controller reads the extra delay the robot was built with
+    within its first cycles; the Python backend's interface then feeds forward that delay's measured speed share
+    (the compiled one's is the parity test's, tests/test_wbosc_core.py)."""
+    env = _robot(timing, extra)
+    for seed in (0, 1):
+        obs, _ = env.reset(seed=seed)
+        controller = WboscKickController(env.robot_spec, WboscConfig(backend=backend))
+        controller.reset(obs)
+        for _ in range(8):
+            obs, *_ = env.step(controller.act(obs))
+        assert controller.extra_delay == extra
+        if backend == "python":
+            assert controller.interface.alpha == BLACKBOX_MEASURED_SPEED_SHARE[timing][extra]
+    env.close()
+
+
+def test_a_robot_measured_late_is_replanned_with_its_delays_calibration_and_the_probe_can_be_off():
+    env = _robot("v5", 1, noise="nominal")
+    obs, _ = env.reset(seed=3)
+    controller = WboscKickController(env.robot_spec)
+    controller.reset(obs)
+    first = controller.plan
+    for _ in range(8):
+        obs, *_ = env.step(controller.act(obs))
+    assert controller.extra_delay == 1 and controller.calibration is controller.calibrations[1]
+    expected = controller.search.plan(PlanRequest(first.ball_xy, obs[slice(*env.robot_spec.observation_layout[
+        "command"])].astype(float), first.foot, None, first.t_start, 1), controller.pose)[1]
+    assert controller.plan is not first and controller.plan.foot_speed == pytest.approx(expected.foot_speed)
+    assert controller.plan.foot_speed != pytest.approx(first.foot_speed)  # the calibrations differ
+
+    wrist = slice(*env.robot_spec.observation_layout["joint_position"])
+    obs, _ = env.reset(seed=3)
+    off = WboscKickController(env.robot_spec, WboscConfig(latency_probe=False))
+    off.reset(obs)
+    start = obs[wrist].copy()
+    for _ in range(8):
+        obs, *_ = env.step(off.act(obs))
+    assert off.extra_delay == 0 and abs(obs[wrist][LatencyProbe.joint] - start[LatencyProbe.joint]) < 0.01
+    env.close()
+
+
+def test_each_extra_delay_has_its_calibration_and_a_custom_file_serves_them_all(tmp_path):
+    shipped = calibration_paths(WboscConfig(), "v5")
+    assert shipped == (default_calibration_path("cmm"), default_calibration_path("cmm", "v5", 1))
+    v6 = calibration_paths(WboscConfig(balance="cp"), "v6")  # v6: one calibration of both kinds of robot
+    assert v6 == (default_calibration_path("cp", "v6"),) * 2 and all(path.exists() for path in shipped + v6)
+    assert calibration_paths(WboscConfig(), "custom") == shipped  # a timing of no preset: the 100 Hz files
+    custom = str(tmp_path / "c.json")
+    assert calibration_paths(WboscConfig(calibration_path=custom), "v6") == (tmp_path / "c.json",) * 2
+    assert np.isclose(BLACKBOX_MEASURED_SPEED_SHARE["v5"][0], 1.0)  # v5 without the extra cycle: the measured speed
