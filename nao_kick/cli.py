@@ -10,7 +10,7 @@
     nao-kick vision fit-model                 # refit nao_kick/models/vision/vision_model.json
     nao-kick bench wbosc | interfaces | push
     nao-kick identify-servos  # refit nao_kick/models/wbosc/servo_gains.json
-    nao-kick calibrate-kick   # remeasure nao_kick/models/wbosc/kick_calibration_{cmm,cp}.json
+    nao-kick calibrate-kick   # remeasure nao_kick/models/wbosc/kick_calibration_{cmm,cp}[_v6][_delay1].json
     nao-kick model            # regenerate nao_kick/models/nao from the parameter table
 """
 
@@ -372,8 +372,13 @@ def _cmd_identify(args: argparse.Namespace) -> int:
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     from nao_kick.calibration.kick import DELAY_CALIBRATED_TIMINGS, calibrate_kick
     from nao_kick.controllers.kick_calibration import DEFAULT_BALL_OFFSETS, DEFAULT_SPEEDS, default_calibration_path
+    from nao_kick.robot.latency import MAX_EXTRA_CYCLES
 
-    delays = args.extra_delay or ([0, 1] if args.timing in DELAY_CALIBRATED_TIMINGS else [None])
+    if args.extra_delay and args.timing not in DELAY_CALIBRATED_TIMINGS:
+        raise ValueError(f"--extra-delay: the {args.timing} kick has one calibration of every robot "
+                         f"(per delay: {', '.join(DELAY_CALIBRATED_TIMINGS)})")
+    delays = args.extra_delay or (list(range(MAX_EXTRA_CYCLES + 1)) if args.timing in DELAY_CALIBRATED_TIMINGS
+                                  else [None])
     if args.out is not None and len(args.balance) * len(delays) > 1:
         raise ValueError("calibrate-kick --out writes one file: name one --balance and one --extra-delay")
     for balance in args.balance:
@@ -555,7 +560,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="ball x offsets from the nominal spot [m] (default: kick_calibration.DEFAULT_BALL_OFFSETS)")
     cal.add_argument("--timing", default="v5", choices=("v5", "v6"), help="timing preset")
     cal.add_argument("--repeats", type=int, default=3, help="kicks per foot and grid point (randomized robots)")
-    cal.add_argument("--extra-delay", type=int, nargs="+", choices=(0, 1), default=None,
+    cal.add_argument("--extra-delay", type=int, nargs="+", choices=(0, 1), default=None,  # (0…MAX_EXTRA_CYCLES)
                      help="the robots' extra command delay [cycles], one calibration each (default: 0 and 1 at v5, "
                           "one of both kinds of robot at v6)")
     cal.add_argument("--workers", type=int, default=1, help="parallel processes")

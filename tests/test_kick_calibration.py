@@ -148,10 +148,15 @@ def test_calibrate_kick_cli_passes_the_grid_and_writes_the_file(tmp_path, monkey
     monkeypatch.setattr(procedure, "calibrate_kick", fake)
     out = tmp_path / "cal.json"
     assert main(["calibrate-kick", "--balance", "cmm", "--speeds", "2.0", "0.4", "0.8", "1.2", "1.6",
-                 "--offsets", "0.04", "-0.1", "0.0", "--timing", "v6", "--extra-delay", "1", "--out", str(out)]) == 0
+                 "--offsets", "0.04", "-0.1", "0.0", "--extra-delay", "1", "--out", str(out)]) == 0
     assert asked == {"speeds": (2.0, 0.4, 0.8, 1.2, 1.6), "offsets": (0.04, -0.1, 0.0), "balance": "cmm",
-                     "timing": "v6", "extra_delay": 1}
+                     "timing": "v5", "extra_delay": 1}
     assert KickCalibration.load(out).ball_offsets_x == [-0.1, 0.0, 0.04]
     assert "wrote" in capsys.readouterr().out
     assert main(["calibrate-kick", "--balance", "cmm", "--out", str(out)]) == 2  # --out, and both delays
     assert "one --extra-delay" in capsys.readouterr().err
+    assert main(["calibrate-kick", "--balance", "cmm", "--timing", "v6", "--extra-delay", "0"]) == 2
+    assert "one calibration of every robot" in capsys.readouterr().err  # v6: no calibration per delay
+    assert main(["calibrate-kick", "--balance", "cmm", "--speeds", "0.4", "0.8", "1.2", "1.6", "2.0", "--timing",
+                 "v6", "--out", str(out)]) == 0
+    assert asked["timing"] == "v6" and asked["extra_delay"] is None  # of both kinds of robot

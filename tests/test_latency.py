@@ -118,7 +118,50 @@ def test_each_extra_delay_has_its_calibration_and_a_custom_file_serves_them_all(
     assert shipped == (default_calibration_path("cmm"), default_calibration_path("cmm", "v5", 1))
     v6 = calibration_paths(WboscConfig(balance="cp"), "v6")  # v6: one calibration of both kinds of robot
     assert v6 == (default_calibration_path("cp", "v6"),) * 2 and all(path.exists() for path in shipped + v6)
-    assert calibration_paths(WboscConfig(), "custom") == shipped  # a timing of no preset: the 100 Hz files
+    # a timing of no preset feeds forward the measured speed at every delay: the 100 Hz kick of its own delay
+    assert calibration_paths(WboscConfig(), "custom") == (default_calibration_path("cmm"),) * 2
     custom = str(tmp_path / "c.json")
     assert calibration_paths(WboscConfig(calibration_path=custom), "v6") == (tmp_path / "c.json",) * 2
     assert np.isclose(BLACKBOX_MEASURED_SPEED_SHARE["v5"][0], 1.0)  # v5 without the extra cycle: the measured speed
+
+
+def test_a_controller_reused_for_a_robot_of_another_delay_kicks_as_a_fresh_one():
+    """The runtime and the residual keep one controller from kick to kick: after a robot of one cycle more, the
+    next robot's kick (no extra cycle) is commanded exactly as a fresh controller commands it (the compiled
+    cycle's measured speed share and the calibration back to those of no extra delay)."""
+    late, prompt = _robot("v5", 1, noise="nominal"), _robot("v5", 0, noise="nominal")
+    reused = WboscKickController(late.robot_spec)
+    obs, _ = late.reset(seed=4)
+    reused.reset(obs)
+    for _ in range(60):
+        obs, *_ = late.step(reused.act(obs))
+    assert reused.extra_delay == 1
+    obs, _ = prompt.reset(seed=4)
+    fresh = WboscKickController(prompt.robot_spec)
+    reused.reset(obs)
+    fresh.reset(obs)
+    for _ in range(120):
+        action = reused.act(obs)
+        np.testing.assert_array_equal(action, fresh.act(obs))
+        obs, *_ = prompt.step(action)
+    assert reused.extra_delay == fresh.extra_delay == 0
+    late.close()
+    prompt.close()
+
+
+def test_a_residual_leaves_the_probes_joint_to_the_wbosc_while_it_probes():
+    from nao_kick.controllers.residual import ResidualKick
+    from nao_kick.robot.action import action_to_targets
+
+    env = _robot("v5", 0, noise="nominal")
+    kick = ResidualKick(env.robot_spec, policy=lambda z: np.ones(25, np.float32))
+    obs, _ = env.reset(seed=5)
+    kick.reset(obs)
+    wrist = LatencyProbe.joint
+    for cycle in range(6):
+        probing = kick.base.probing
+        action = kick.act(obs)
+        moved = action_to_targets(action.astype(float))[wrist] - kick.base_targets[wrist]
+        assert moved == pytest.approx(0.0 if probing else kick.config.scale_rad, abs=1e-6), cycle
+        obs, *_ = env.step(action)
+    env.close()

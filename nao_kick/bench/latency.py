@@ -13,8 +13,10 @@ from the V5 (``robot/timing.py``):
 - the randomization's extra cycle of command delay (``DomainRandomization.extra_command_delay``, drawn 0 or 1 per
   robot in every other row) held at 0 or at 1, at both timings;
 - the black box's fed-forward speed at v6: the measured one alone (``drift_correction`` 1, as at v5) instead of
-  ``wbosc_kick.BLACKBOX_MEASURED_SPEED_SHARE``'s blend — the share is chosen by the timing's name, so the halfway
-  presets above run with their name's (12 ms without the sensor delay: v6's; 10 ms with it: v5's).
+  ``wbosc_kick.BLACKBOX_MEASURED_SPEED_SHARE``'s blend — the share is chosen by the timing's name and the extra delay
+  the kick's latency probe measures (``WboscConfig.latency_probe``), so the halfway presets above run with their
+  name's (12 ms without the sensor delay: v6's; 10 ms with it: v5's; the probe counts a preset's sensor delay in its
+  round trip, so it reads no extra cycle there).
 
 Each row: the kicks that fell, the medians of the ball's speed, its travel and the torso's peak tilt, and how the
 robot stands once the kick is over, over the kicks that did not fall (from the plan's end to the episode's): the

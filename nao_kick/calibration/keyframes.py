@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from nao_kick.controllers.keyframe import KEYFRAME_PERIOD_S, RECORDED_DISTANCE_M, default_keyframes_path
-from nao_kick.controllers.wbosc_kick import WboscKickController
+from nao_kick.controllers.wbosc_kick import WboscConfig, WboscKickController
 from nao_kick.env.kick_env import NaoKickEnv
 from nao_kick.env.scenario import KickScenario, KickTask
 from nao_kick.robot.action import action_to_targets
@@ -16,7 +16,7 @@ from nao_kick.robot.lola import LOLA_JOINTS
 def record_keyframes(path: Path | None = None) -> Path:
     """Run the WBOSC kick at the nominal right-foot spot and store its joint targets every 50 ms."""
     env = NaoKickEnv(noise="none", randomize=False, ball_obs="oracle")
-    ctrl = WboscKickController(env.robot_spec)
+    ctrl = WboscKickController(env.robot_spec, WboscConfig(latency_probe=False))  # (the wrist's step: not a keyframe)
     spot = KickScenario().nominal_spot("right")
     obs, info = env.reset(seed=0, options={"task": KickTask("right", spot, 0.0, RECORDED_DISTANCE_M)})
     ctrl.reset(obs)

@@ -110,17 +110,17 @@ class PlanRequest:
 
 class KickSearch:
     """The plan search of a WBOSC kick configuration (``WboscConfig``) with its kick calibrations, one per extra
-    command delay [cycles] from 0 (None: the config needs none); ``calibration`` is the one of the request being
-    planned (of no extra delay outside a search)."""
+    command delay [cycles] from 0 (None: the config needs none)."""
 
     def __init__(self, config: WboscConfig, calibrations: tuple[KickCalibration, ...] | None) -> None:
         self.config, self.calibrations = config, calibrations
-        self.calibration = calibrations[0] if calibrations else None
 
-    def _use_calibration(self, extra_delay: int) -> None:
-        """Plan with the calibration of ``extra_delay`` cycles (the last one for a longer delay)."""
-        if self.calibrations:
-            self.calibration = self.calibrations[min(max(extra_delay, 0), len(self.calibrations) - 1)]
+    def calibration_for(self, extra_delay: int) -> KickCalibration | None:
+        """The calibration a plan for a robot of ``extra_delay`` extra cycles uses (the last one for a longer
+        delay)."""
+        if not self.calibrations:
+            return None
+        return self.calibrations[min(max(extra_delay, 0), len(self.calibrations) - 1)]
 
     def plan(self, request: PlanRequest, pose: StandingPose) -> tuple[SupportStep | None, KickPlan]:
         """The support step (or None) and the kick plan for the request.
@@ -136,7 +136,11 @@ class KickSearch:
         Outward steps (room for outward kicks) were tried and left out: with the CoM over the stance foot the
         stepping leg's ankle roll reaches its limit (−22.8°) at 2 cm, the foot lands tilted and rolls under
         load; moving the CoM inward far enough takes the capture point out of the sole."""
-        self._use_calibration(request.extra_delay)
+        calibration = self.calibration_for(request.extra_delay)
+
+        def kick(*args: object, **kwargs: object) -> tuple[SupportStep | None, KickPlan, float]:
+            return self._plan_for(*args, calibration=calibration, **kwargs)
+
         ball, t_start, kept = request.ball, request.t_start, request.foot
         cos_d, sin_d, distance = request.command
         commanded, distance = math.atan2(sin_d, cos_d), float(distance)
@@ -165,13 +169,13 @@ class KickSearch:
 
         def inward_deg(plan: KickPlan) -> float:
             """How far [deg] the ball is sent inwards of straight (towards the support foot's side)."""
-            return -side_sign(plan.foot) * (math.degrees(plan.direction) + self.aim_deg(plan.foot))
+            return -side_sign(plan.foot) * (math.degrees(plan.direction) + self.aim_deg(plan.foot, calibration))
 
         def search(displacement: tuple[float, float] | SupportStep | None, turns: list[float],
                    foot: str | None = None) -> tuple[SupportStep | None, KickPlan, float]:
             """The first reachable kick over the turns after the step, else the first that fits, else the
             commanded one; and its strength [m]."""
-            candidates = [self._plan_for(pose, ball, commanded + turn, distance, displacement, foot, t_start)
+            candidates = [kick(pose, ball, commanded + turn, distance, displacement, foot, t_start)
                           for turn in turns]
             return next((c for c in candidates if c[1].reachable and fits(*c[:2])),
                         next((c for c in candidates if fits(*c[:2])), candidates[0]))
@@ -180,8 +184,8 @@ class KickSearch:
             """The kick, swung at ``MISS_STRIKE_SPEED`` at most if its foot cannot meet the ball."""
             if plan.meets_ball or plan.foot_speed <= MISS_STRIKE_SPEED:
                 return step, plan
-            aimed = plan.direction + math.radians(self.aim_deg(plan.foot))  # the direction before the aim
-            return self._plan_for(pose, ball, aimed, distance, step, plan.foot, t_start,
+            aimed = plan.direction + math.radians(self.aim_deg(plan.foot, calibration))  # before the aim
+            return kick(pose, ball, aimed, distance, step, plan.foot, t_start,
                                   max_speed=MISS_STRIKE_SPEED)[:2]
 
         if request.step is not None:
@@ -201,7 +205,7 @@ class KickSearch:
             # less, which is never cramped)
             foot = standing[1].foot
             most = min(inward_limit(None, foot), -side_sign(foot) * math.degrees(commanded))  # [deg] inwards
-            walk = (self._plan_for(pose, ball, -side_sign(foot) * math.radians(most - k * DIRECTION_STEP_DEG),
+            walk = (kick(pose, ball, -side_sign(foot) * math.radians(most - k * DIRECTION_STEP_DEG),
                                    distance, None, foot, t_start) for k in range(int(most / DIRECTION_STEP_DEG) + 1))
             return gentle(*next(c for c in walk if not cramped(*c[:2]))[:2])
         return gentle(*standing[:2])
@@ -210,7 +214,6 @@ class KickSearch:
         """One kick (no search) planned at ``LOOK_SPOT`` that waits (``WAITING_START``): what a controller whose
         planner has a latency holds until its first plan is due (it stands and looks for the ball). It is made in
         the control cycle, so cheaply: its path is not pushed clear of the support foot (it never starts)."""
-        self._use_calibration(0)  # (made at the reset, before the robot's latency is measured)
         cos_d, sin_d, distance = command
         return None, self._plan_for(pose, np.array(LOOK_SPOT), math.atan2(sin_d, cos_d), float(distance), None, None,
                                     WAITING_START, waiting=True)[1]
@@ -221,20 +224,24 @@ class KickSearch:
         ramp = (ball_offset - STRIKE_COM_FROM) / (STRIKE_COM_FULL - STRIKE_COM_FROM)
         return self.config.strike_com_shift * min(max(ramp, 0.0), 1.0)
 
-    def aim_deg(self, foot: str) -> float:
-        """The aim correction [deg] the plans of ``foot`` carry (the kick aims this much off the command)."""
-        return self.calibration.aim_offset_deg(foot) if self.config.aim_correction else 0.0
+    def aim_deg(self, foot: str, calibration: KickCalibration | None = None) -> float:
+        """The aim correction [deg] the plans of ``foot`` carry with ``calibration`` (None: that of no extra delay):
+        the kick aims this much off the command."""
+        if not self.config.aim_correction:
+            return 0.0
+        return (calibration or self.calibration_for(0)).aim_offset_deg(foot)
 
     def _plan_for(self, pose: StandingPose, ball: np.ndarray, direction: float, distance: float,
                   step_xy: tuple[float, float] | SupportStep | None, foot: str | None,
-                  t_start: float, waiting: bool = False, max_speed: float = math.inf
-                  ) -> tuple[SupportStep | None, KickPlan, float]:
+                  t_start: float, waiting: bool = False, max_speed: float = math.inf,
+                  calibration: KickCalibration | None = None) -> tuple[SupportStep | None, KickPlan, float]:
         """The kick with ``foot`` (None: the one ``choose_foot`` picks) after the support foot has stepped
         ``step_xy`` (forward, outward [m]; a ``SupportStep``: that step; None: no step), starting at plan time
         ``t_start`` [s] (a new step's start, or the kick's), and the calibration's strongest kick [m] from there.
         ``waiting``: a plan that waits and is replaced before it starts — in the control cycle, so made cheaply:
         its path is not pushed clear of the support foot, its strength not looked up (NaN). ``max_speed`` [m/s] caps
-        the strike speed."""
+        the strike speed; ``calibration``: the one to plan with (None: that of no extra delay)."""
+        calibration = calibration or self.calibration_for(0)
         feet = {side: p[:2].copy() for side, p in pose.feet.items()}
         foot = foot or choose_foot(ball, direction, feet)
         support = other_foot(foot)
@@ -246,8 +253,8 @@ class KickSearch:
         shift = np.zeros(2) if step is None else step.displacement
         ball_offset = float(ball[0] - shift[0] - NOMINAL_SPOT_X)  # the ball as the calibration sees it
         speed = min(self.config.strike_speed if self.config.strike_speed is not None
-                    else self.calibration.strike_speed(distance, ball_offset), max_speed)
-        direction -= math.radians(self.aim_deg(foot))
+                    else calibration.strike_speed(distance, ball_offset), max_speed)
+        direction -= math.radians(self.aim_deg(foot, calibration))
         com_shift = self.strike_com_shift(ball_offset)
         # the hip follows the support foot and the CoM
         hip = pose.hips_on_one_leg[foot] + np.array((shift[0] + com_shift, shift[1], 0.0))
@@ -256,7 +263,7 @@ class KickSearch:
                         support_com_x=self.config.support_com_x, strike_com_shift=com_shift)
         if waiting:
             return step, plan, math.nan
-        strongest = math.inf if self.calibration is None else self.calibration.max_distance(ball_offset)
+        strongest = math.inf if calibration is None else calibration.max_distance(ball_offset)
         return step, plan, strongest
 
 

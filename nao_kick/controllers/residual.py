@@ -19,6 +19,7 @@ import numpy as np
 from nao_kick.controllers.planning import Planner
 from nao_kick.controllers.wbosc_kick import PLAN_FEATURES, WboscConfig, WboscKickController
 from nao_kick.robot.action import action_to_targets, clamp, targets_to_action
+from nao_kick.robot.latency import LatencyProbe
 from nao_kick.robot.lola import NUM_LOLA_JOINTS
 from nao_kick.robot.spec import RobotSpec
 
@@ -70,6 +71,7 @@ class ResidualKick:
         self._filled = False  # whether the history holds this episode's frames
         self._q_base = np.zeros(NUM_LOLA_JOINTS)
         self._base_action = np.zeros(NUM_LOLA_JOINTS, np.float32)
+        self._probing = False
 
     @property
     def backend(self) -> str:
@@ -93,6 +95,7 @@ class ResidualKick:
     def observe(self, obs: np.ndarray) -> np.ndarray:
         """Run the WBOSC on ``obs`` (once per control cycle) and return the residual observation (after a reset
         the history is filled with the first frame)."""
+        self._probing = self.base.probing  # this cycle's command steps the latency probe's joint
         self._base_action = self.base.act(obs)
         self._q_base = action_to_targets(np.asarray(self._base_action[:NUM_LOLA_JOINTS], dtype=np.float64))
         plan = self.base.plan_features(float(obs[self._time_index]))
@@ -119,6 +122,8 @@ class ResidualKick:
         a = clamp(np.asarray(residual, dtype=np.float64), -1.0, 1.0)
         if a.shape != (NUM_LOLA_JOINTS,):
             raise ValueError(f"a residual has {NUM_LOLA_JOINTS} joint entries, got shape {a.shape}")
+        if self._probing:  # the latency probe's step is the WBOSC's alone: a residual would blur what it measures
+            a[LatencyProbe.joint] = 0.0
         # targets_to_action clips to the joint limits; a joint without a correction keeps the WBOSC's command bit
         # for bit
         action = targets_to_action(self._q_base + self.config.scale_rad * a).astype(np.float32)

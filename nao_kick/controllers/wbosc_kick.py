@@ -158,8 +158,8 @@ class WboscConfig:
     interface_options: dict = field(default_factory=dict)  # keyword arguments of the interface (the black box's
     # drift_correction: BLACKBOX_MEASURED_SPEED_SHARE of the timing and the measured latency unless given)
     latency_probe: bool = True  # measure the robot's command latency at the kick's start (nao_kick.robot.latency:
-    # a wrist yaw stepped for 4 cycles) and kick as calibrated for it: the black box's measured speed share and the
-    # kick calibration of that many extra cycles; False: the timing's nominal latency throughout
+    # a wrist yaw stepped for up to 4 cycles) and kick as calibrated for it: the black box's measured speed share and
+    # the kick calibration of that many extra cycles; False: the timing's nominal latency throughout
     damping_compensation: float = 0.7  # the share of the identified servo damping D the interface feeds forward
     # (q_des = q + (τ + c·D·q̇)/K). With all of it the kick fell in 16 % of v1's default episodes (seeds
     # 5000–5079), with 0.85 / 0.7 / 0.5 in 6 / 3 / 4 %, success 21 / 25 / 23 / 20 % (the velocity feed-forward
@@ -247,19 +247,19 @@ def interface_arguments(config: WboscConfig, timing: str, extra_delay: int = 0) 
 def calibration_paths(config: WboscConfig, timing: str) -> tuple[Path, ...] | None:
     """The kick calibrations the controller loads at the timing preset ``timing``, one per extra command delay
     (0 … ``MAX_EXTRA_CYCLES``): ``config.calibration_path`` for every delay, else the shipped one of its balance
-    controller, timing and delay, else its timing's one (of both kinds of robot: v6), else the 100 Hz ones (a timing
-    of no preset); None where the config needs none (a fixed strike speed, no aim correction)."""
+    controller, timing and delay, else its timing's one (of both kinds of robot: v6); a timing of no preset (which
+    feeds forward the measured speed at every delay) the 100 Hz one of no extra delay for every delay; None where
+    the config needs none (a fixed strike speed, no aim correction)."""
     if config.strike_speed is not None and not config.aim_correction:
         return None
     if config.calibration_path:
         return (Path(config.calibration_path),) * (MAX_EXTRA_CYCLES + 1)
 
-    def shipped(extra: int) -> Path:
-        candidates = [default_calibration_path(config.balance, t, e) for t in dict.fromkeys((timing, "v5"))
-                      for e in dict.fromkeys((extra, 0))]
-        return next((path for path in candidates if path.exists()), candidates[-1])
-
-    return tuple(shipped(extra) for extra in range(MAX_EXTRA_CYCLES + 1))
+    own = default_calibration_path(config.balance, timing)
+    if not own.exists():  # a timing of no preset: the 100 Hz kick as measured on robots of its own delay
+        return (default_calibration_path(config.balance),) * (MAX_EXTRA_CYCLES + 1)
+    delayed = [default_calibration_path(config.balance, timing, extra) for extra in range(MAX_EXTRA_CYCLES + 1)]
+    return tuple(path if path.exists() else own for path in delayed)
 
 
 def base_fingerprint(config: WboscConfig, timing: str) -> dict:
@@ -361,7 +361,8 @@ class WboscKickController:
         self._visible_index = self._slices["ball_visible"].start
         self._ball_index = self._slices["ball_position"].start
         paths = calibration_paths(self.config, spec.timing)
-        self.calibrations = tuple(KickCalibration.load(p) for p in paths) if paths is not None else None
+        loaded = {path: KickCalibration.load(path) for path in dict.fromkeys(paths or ())}  # a file shared: once
+        self.calibrations = tuple(loaded[path] for path in paths) if paths is not None else None
         self.search = KickSearch(self.config, self.calibrations)
         # the black box's measured speed share per extra command delay (None: the interface's own, throughout)
         self._shares = (tuple(interface_arguments(self.config, spec.timing, e)["drift_correction"]
@@ -425,19 +426,22 @@ class WboscKickController:
     @property
     def calibration(self) -> KickCalibration | None:
         """The kick calibration of the robot's measured latency (``extra_delay``)."""
-        return self.calibrations[self.extra_delay] if self.calibrations else None
+        return self.search.calibration_for(self.extra_delay)
+
+    @property
+    def probing(self) -> bool:
+        """Whether the latency probe still steps its joint (``nao_kick.robot.latency``)."""
+        return self._probe is not None and self._probe.active
 
     def _use_latency(self, extra_delay: int) -> None:
         """Kick as calibrated for ``extra_delay`` extra cycles of command delay from this cycle on: the black box's
-        measured speed share now, the kick calibration from the next plan (asked for now if the ball is seen)."""
+        measured speed share now, the kick calibration from the next plan (``_replan`` asks for one while the plan in
+        effect was made with another calibration and the foot has not lifted)."""
         self.extra_delay = extra_delay
         if self._shares is not None:
-            share = self._shares[extra_delay]
+            self.interface.alpha = self._shares[extra_delay]  # (the python cycle's; the compiled one's is its own)
             if self.cycle is not None:
-                self.cycle.set_drift_correction(share)
-            else:
-                self.interface.alpha = share
-        self._latency_replan = self._ball_seen
+                self.cycle.set_drift_correction(self._shares[extra_delay])
 
     @property
     def planner_errors(self) -> int:
@@ -469,7 +473,7 @@ class WboscKickController:
         self._waited = [False, False]  # the kick's put-down, the support step's: its wait is over
         self._ball_seen = bool(o["ball_visible"][0] > 0)
         self._use_latency(0)  # until the probe has measured it
-        self._latency_replan = False  # (a re-plan asked for by a new latency: for the plan of the old one)
+        self._plan_extra_delay = 0  # the extra delay the plan in effect was made for
         self._probe = (LatencyProbe(self.spec.command_delay_cycles + self.spec.sensor_delay_cycles + 1)
                        if self.config.latency_probe else None)
         if self._probe is not None:
@@ -511,7 +515,7 @@ class WboscKickController:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         t = float(obs[self._time_index])
-        probing = self._probe is not None and self._probe.active
+        probing = self.probing
         if probing and self._cycle > 0:  # this reading came after the command of the cycle before
             extra = self._probe.observe(self._cycle - 1, obs.item(self._probe_index))
             if extra:
@@ -576,15 +580,14 @@ class WboscKickController:
             return
         if not self._ball_seen:  # first sight: the kick starts when its plan takes effect
             self._ball_seen = True
-            self._latency_replan = False
             self._submit(self._parse(obs), t_start=t - self.plan_delay + self.planner.latency_cycles
                          * self.spec.control_dt)
             return
         x, y = self._plan_ball
         moved = math.hypot(obs.item(self._ball_index) - x, obs.item(self._ball_index + 1) - y) > REPLAN_DISTANCE
-        if not (moved or self._latency_replan):
+        if not (moved or self.search.calibration_for(self._plan_extra_delay)
+                is not self.search.calibration_for(self.extra_delay)):  # (the probe's answer asks for its calibration)
             return
-        self._latency_replan = False
         t -= self.plan_delay
         first = self.step if self.step is not None else self.plan
         if t < first.t_lift:
@@ -624,6 +627,7 @@ class WboscKickController:
         elif request.foot is not None and tau >= (self.step if self.step is not None else self.plan).t_lift:
             return
         self._set_plan(step, plan)
+        self._plan_extra_delay = request.extra_delay
 
     def _plan_time(self, t: float, down: list[bool]) -> float:
         """The plan's time at episode time t [s], given which feet are down (``down``: left, right): a foot that

@@ -9,9 +9,9 @@ The bundle holds
 - ``contract.json``: what the runtime must feed and expects (``nao_kick.deploy.bundle``): the observation layout
   and units, the residual frame (history, plan features), LoLA's joint order, the timing (rate, delays), the
   residual configuration, the base WBOSC's fingerprint (``wbosc_kick.base_fingerprint``: its configuration, the
-  interface's arguments, the SHA-256 of the servo identification and the kick calibration; the runtime refuses a
-  bundle whose base its code does not build), and the SHA-256 of every bundle file, the robot model and the
-  policy folder, with the versions that exported it.
+  interface's arguments per extra delay, the SHA-256 of the servo identification and the kick calibrations; the
+  runtime refuses a bundle whose base its code does not build), and the SHA-256 of every bundle file, the robot
+  model and the policy folder, with the versions that exported it.
 """
 
 from __future__ import annotations

@@ -9,8 +9,9 @@ reading that has moved more than ``PROBE_THRESHOLD_RAD`` from the first one show
 timing whose commands show in the measurements after ``Timing.round_trip_cycles`` cycles, the reading after the
 command of cycle k (k = 0 the first) that first moves is k = round trip − 1 + extra.
 
-The threshold is 7 σ of two ``harsh`` encoder readings' difference and half the smallest move measured in a
-cycle where the step acts (0.07 rad of 0.15, the randomized servos, v5 and v6, harsh noise). A joint that does not
+The threshold is 7 σ of two ``harsh`` encoder readings' difference and under 0.6 of the smallest first move
+measured (0.071 rad of the 0.15 step: the randomized servos, v5 and v6, harsh noise). The step stops once the
+probe has its answer (after 3 cycles at v5 without an extra one). A joint that does not
 answer within the probe's readings (a servo off or stuck) reads as no extra cycle; one later than the most the
 probe knows reads as the most (``MAX_EXTRA_CYCLES``).
 """
@@ -50,7 +51,8 @@ class LatencyProbe:
         self._start = float(encoder)
 
     def target(self, cycle: int, q: float) -> float:
-        """The probe joint's target [rad] for the command of ``cycle``: stepped for the first ``PROBE_CYCLES``."""
+        """The probe joint's target [rad] for the command of ``cycle``: stepped for the first ``PROBE_CYCLES`` (the
+        controller asks only while the probe is ``active``)."""
         return q + PROBE_RAD if cycle < PROBE_CYCLES else q
 
     @property

@@ -3,7 +3,7 @@
 ``DIR/policy.json`` (``POLICY_FILE``) says what the folder holds: the format and its version, the policy's name,
 the SB3 algorithm, the ``ResidualConfig`` (base WBOSC, scale, history), the timing it was trained at, the base
 WBOSC's fingerprint (``wbosc_kick.base_fingerprint``: its configuration, interface, servo identification and kick
-calibration; a policy whose base changed since is refused) and the observation size; ``DIR/model.zip`` is the
+calibrations; a policy whose base changed since is refused) and the observation size; ``DIR/model.zip`` is the
 SB3 model; ``DIR/normalization.npz`` the observation statistics of VecNormalize (mean, var, epsilon, clip) when it
 was used — plain arrays, so a robot can apply them without SB3.
 ``sha256(DIR)`` hashes the three files (evaluation records and leaderboard runs carry it).
