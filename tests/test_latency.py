@@ -165,3 +165,22 @@ def test_a_residual_leaves_the_probes_joint_to_the_wbosc_while_it_probes():
         assert moved == pytest.approx(0.0 if probing else kick.config.scale_rad, abs=1e-6), cycle
         obs, *_ = env.step(action)
     env.close()
+
+
+@pytest.mark.parametrize("latency", [0, 10])  # the plan now, or 10 cycles after it was asked for (the robot's)
+def test_where_every_robot_shares_one_calibration_the_probes_answer_asks_for_no_new_plan(latency):
+    """At v6 one calibration serves both kinds of robot: a robot found one cycle slower keeps its plan (a still ball,
+    no noise: nothing else asks for one), also when the first plan comes after the answer."""
+    from nao_kick.controllers.planning import InlinePlanner
+
+    env = _robot("v6", 1, noise="none")
+    controller = WboscKickController(env.robot_spec, planner=InlinePlanner(latency))
+    obs, _ = env.reset(seed=2)
+    controller.reset(obs)
+    plans = set()
+    for _ in range(40):
+        obs, *_ = env.step(controller.act(obs))
+        plans.add(id(controller.plan))
+    assert controller.extra_delay == 1 and controller.calibration is controller.calibrations[0]
+    assert len(plans) == (1 if latency == 0 else 2)  # the first plan (after the waiting kick's) and no other
+    env.close()

@@ -438,10 +438,18 @@ class WboscKickController:
         measured speed share now, the kick calibration from the next plan (``_replan`` asks for one while the plan in
         effect was made with another calibration and the foot has not lifted)."""
         self.extra_delay = extra_delay
+        self._plan_made_for(self._plan_extra_delay)
         if self._shares is not None:
             self.interface.alpha = self._shares[extra_delay]  # (the python cycle's; the compiled one's is its own)
             if self.cycle is not None:
                 self.cycle.set_drift_correction(self._shares[extra_delay])
+
+    def _plan_made_for(self, extra_delay: int) -> None:
+        """The plan in effect was made with the calibration of ``extra_delay`` extra cycles: recorded as the robot's
+        own where the two share their calibration (v6: one for every robot), so that only another calibration asks
+        for a re-plan."""
+        same = self.search.calibration_for(extra_delay) is self.search.calibration_for(self.extra_delay)
+        self._plan_extra_delay = self.extra_delay if same else extra_delay
 
     @property
     def planner_errors(self) -> int:
@@ -472,8 +480,8 @@ class WboscKickController:
         self._waiting_since: float | None = None  # [s] since when a late foot is awaited
         self._waited = [False, False]  # the kick's put-down, the support step's: its wait is over
         self._ball_seen = bool(o["ball_visible"][0] > 0)
-        self._use_latency(0)  # until the probe has measured it
         self._plan_extra_delay = 0  # the extra delay the plan in effect was made for
+        self._use_latency(0)  # until the probe has measured it
         self._probe = (LatencyProbe(self.spec.command_delay_cycles + self.spec.sensor_delay_cycles + 1)
                        if self.config.latency_probe else None)
         if self._probe is not None:
@@ -585,8 +593,7 @@ class WboscKickController:
             return
         x, y = self._plan_ball
         moved = math.hypot(obs.item(self._ball_index) - x, obs.item(self._ball_index + 1) - y) > REPLAN_DISTANCE
-        if not (moved or self.search.calibration_for(self._plan_extra_delay)
-                is not self.search.calibration_for(self.extra_delay)):  # (the probe's answer asks for its calibration)
+        if not moved and self._plan_extra_delay == self.extra_delay:  # (a new latency asks for its calibration)
             return
         t -= self.plan_delay
         first = self.step if self.step is not None else self.plan
@@ -627,7 +634,7 @@ class WboscKickController:
         elif request.foot is not None and tau >= (self.step if self.step is not None else self.plan).t_lift:
             return
         self._set_plan(step, plan)
-        self._plan_extra_delay = request.extra_delay
+        self._plan_made_for(request.extra_delay)
 
     def _plan_time(self, t: float, down: list[bool]) -> float:
         """The plan's time at episode time t [s], given which feet are down (``down``: left, right): a foot that
