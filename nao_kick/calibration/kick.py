@@ -43,8 +43,8 @@ Job = tuple[str, float, float, str, str, int | None, int]  # foot, ball offset [
 # one cycle more (and the black box's measured speed share for them, wbosc_kick.BLACKBOX_MEASURED_SPEED_SHARE) took
 # v1's defaults on the tuning seeds 5000–5399 (vision_model) from 59.75 % to 67.5 % success (51 kicks won, 20 lost,
 # exact McNemar p = 3·10⁻⁴; the delayed robots 51.9 → 65.4 %, the others 68.2 → 69.8 %), falls 0.75 → 0.25 %. At v6
-# it lost: 50.5 → 46 % (the delayed robots 45.2 → 37.5 %: their own curves, 6 noisy kicks a point, peak at 1.1–2.4
-# m), so v6 keeps one calibration of both kinds of robot.
+# it lost: 50.5 → 46 % (the delayed robots 45.2 → 37.5 %: their own curves peak at 1.1–2.4 m; with 12 kicks a grid
+# point, 47 %, both kinds of robot worse than on the shared calibration), so v6 keeps one of both kinds of robot.
 DELAY_CALIBRATED_TIMINGS = ("v5",)
 
 
