@@ -82,11 +82,17 @@ bool lu_inverse(const MatrixXd& m, MatrixXd& inverse) {
 // place of the triangular solves with each task's right-hand sides.
 class Metric {
  public:
-  explicit Metric(const MatrixXd& m) {
-    const Eigen::LLT<MatrixXd> llt(m);
-    if (llt.info() == Eigen::Success) {  // the usual case: P = I, D = S = I, H = L⁻¹
-      h_ = MatrixXd::Identity(m.rows(), m.cols());
-      llt.matrixL().solveInPlace(h_);
+  Metric() = default;
+  explicit Metric(const MatrixXd& m) { compute(m); }
+
+  // W = m⁻¹ from now on (the factorizations' storage kept from one cycle to the next)
+  void compute(const MatrixXd& m) {
+    sign_.resize(0);
+    definite_ = true;
+    llt_.compute(m);
+    h_.setIdentity(m.rows(), m.cols());
+    if (llt_.info() == Eigen::Success) {  // the usual case: P = I, D = S = I, H = L⁻¹
+      llt_.matrixL().solveInPlace(h_);
       return;
     }
     const Eigen::LDLT<MatrixXd> ldlt(m);
@@ -99,21 +105,29 @@ class Metric {
     definite_ = (d.array() > 0.0).all();
   }
 
-  MatrixXd half(const MatrixXd& x) const { return h_ * x.transpose(); }  // B = H xᵀ
+  void half(const MatrixXd& x, MatrixXd& b) const { b.noalias() = h_ * x.transpose(); }  // B = H xᵀ
 
-  MatrixXd inner(const MatrixXd& b) const {  // x W xᵀ = Bᵀ S B
-    if (!definite_) return b.transpose() * sign_.asDiagonal() * b;
-    MatrixXd lower = MatrixXd::Zero(b.cols(), b.cols());
-    lower.selfadjointView<Eigen::Lower>().rankUpdate(b.transpose());
-    return lower.selfadjointView<Eigen::Lower>();
+  void inner(const MatrixXd& b, MatrixXd& out) const {  // x W xᵀ = Bᵀ S B
+    if (!definite_) {
+      out.noalias() = b.transpose() * sign_.asDiagonal() * b;
+      return;
+    }
+    out.setZero(b.cols(), b.cols());
+    out.selfadjointView<Eigen::Lower>().rankUpdate(b.transpose());
+    out.triangularView<Eigen::StrictlyUpper>() = out.transpose();
   }
 
-  MatrixXd lift(const MatrixXd& bu) const {  // W xᵀ u = Hᵀ S (B u), from B u
-    if (!definite_) return h_.transpose() * (sign_.asDiagonal() * bu);
-    return h_.transpose() * bu;
+  void lift(const MatrixXd& bu, MatrixXd& out) const {  // W xᵀ u = Hᵀ S (B u), from B u
+    if (!definite_) out.noalias() = h_.transpose() * (sign_.asDiagonal() * bu);
+    else out.noalias() = h_.transpose() * bu;
   }
+
+  MatrixXd half(const MatrixXd& x) const { MatrixXd b; half(x, b); return b; }
+  MatrixXd inner(const MatrixXd& b) const { MatrixXd out; inner(b, out); return out; }
+  MatrixXd lift(const MatrixXd& bu) const { MatrixXd out; lift(bu, out); return out; }
 
  private:
+  Eigen::LLT<MatrixXd> llt_;
   MatrixXd h_;
   VectorXd sign_;
   bool definite_ = true;
@@ -320,6 +334,13 @@ class NaoCore {
     return j;
   }
 
+  // the same into six zeroed rows of the caller's (no allocation)
+  template <typename Rows>
+  void frame_jacobian_into(int frame, Rows&& j) {
+    j.setZero();
+    pin::getFrameJacobian(model_, data_, frame, kWorld, j);
+  }
+
   Eigen::Matrix<double, 6, 1> frame_drift(int frame) const {
     return pin::getFrameClassicalAcceleration(model_, data_, frame, kWorld).toVector();
   }
@@ -332,10 +353,13 @@ class NaoCore {
     const int n_rows = 6 * static_cast<int>(contacts.size()) + static_cast<int>(coupled_.size());
     if (cop_box.size() != 0 && cop_box.size() != 4)
       throw std::invalid_argument("NaoCore.solve: cop_box needs lo_x, lo_y, hi_x, hi_y");
-    MatrixXd js = MatrixXd::Zero(n_rows, nv_);
-    VectorXd js_drift = VectorXd::Zero(n_rows);
+    // the cycle's matrices are members: sized once, their storage kept from one cycle to the next
+    MatrixXd& js = js_;
+    VectorXd& js_drift = js_drift_;
+    js.setZero(n_rows, nv_);
+    js_drift.setZero(n_rows);
     for (size_t c = 0; c < contacts.size(); ++c) {
-      js.middleRows<6>(6 * c) = frame_jacobian(contacts[c]);
+      frame_jacobian_into(contacts[c], js.middleRows<6>(6 * c));
       js_drift.segment<6>(6 * c) = frame_drift(contacts[c]);
     }
     if (contact_acceleration.size() > 6 * static_cast<Eigen::Index>(contacts.size()))
@@ -345,33 +369,43 @@ class NaoCore {
       js(6 * contacts.size() + k, std::get<1>(coupled_[k])) = 1.0;
       js(6 * contacts.size() + k, std::get<3>(coupled_[k])) = -1.0;
     }
-    const MatrixXd ajt = minv_ * js.transpose();
-    MatrixXd support_inertia = js * ajt;
-    if (!lu_inverse(support_inertia, lam_s_) &&  // a singular support: damped, approximately consistent
-        !lu_inverse(support_inertia + (1e-9 * support_inertia.trace()) * MatrixXd::Identity(n_rows, n_rows), lam_s_))
+    MatrixXd& ajt = ajt_;
+    ajt.noalias() = minv_ * js.transpose();
+    support_inertia_.noalias() = js * ajt;
+    if (!lu_inverse(support_inertia_, lam_s_) &&  // a singular support: damped, approximately consistent
+        !lu_inverse(support_inertia_ + (1e-9 * support_inertia_.trace()) * MatrixXd::Identity(n_rows, n_rows), lam_s_))
       lam_s_ = MatrixXd::Constant(n_rows, n_rows, std::numeric_limits<double>::quiet_NaN());  // a breakdown
-    const MatrixXd abar = ajt * lam_s_;
+    abar_.noalias() = ajt * lam_s_;
     // P = A⁻¹ N_sᵀ Uᵀ = A⁻¹ Uᵀ − Ā (U A⁻¹ J_sᵀ)ᵀ; q̈₀ = −A⁻¹ N_sᵀ h − Ā J̇_s v = −A⁻¹ h + Ā bias
-    MatrixXd ajt_act(n_act_, n_rows);
+    MatrixXd& ajt_act = ajt_act_;
+    ajt_act.resize(n_act_, n_rows);
     p_.resize(nv_, n_act_);
     for (int i = 0; i < n_act_; ++i) {
       p_.col(i) = minv_.col(lola_v_[i]);
       ajt_act.row(i) = ajt.row(lola_v_[i]);
     }
-    p_.noalias() -= abar * ajt_act.transpose();
-    const VectorXd bias = ajt.transpose() * nle_ - js_drift;  // F₀ = Λ_s bias
+    p_.noalias() -= abar_ * ajt_act.transpose();
+    VectorXd& bias = bias_;  // F₀ = Λ_s bias
+    bias.noalias() = ajt.transpose() * nle_;
+    bias -= js_drift;
     qdd0_.noalias() = -(minv_ * nle_);
-    qdd0_.noalias() += abar * bias;
-    MatrixXd phi(n_act_, n_act_);
+    qdd0_.noalias() += abar_ * bias;
+    MatrixXd& phi = phi_;
+    phi.resize(n_act_, n_act_);
     for (int i = 0; i < n_act_; ++i) phi.row(i) = p_.row(lola_v_[i]);
-    const Metric w(phi + (kRegularization * phi.trace() / n_act_) * MatrixXd::Identity(n_act_, n_act_));
+    metric_input_ = phi;
+    metric_input_.diagonal().array() += kRegularization * phi.trace() / n_act_;
+    Metric& w = metric_;
+    w.compute(metric_input_);
 
     // each task's T = J P and its residual ẍ* − c at zero torque
-    std::vector<MatrixXd> ts(tasks.size());
-    std::vector<VectorXd> residuals(tasks.size());
+    std::vector<MatrixXd>& ts = ts_;
+    std::vector<VectorXd>& residuals = residuals_;
+    ts.resize(tasks.size());
+    residuals.resize(tasks.size());
     for (size_t k = 0; k < tasks.size(); ++k) {
       const auto& [kind, frame, rows, kp, kd, target, rotation, v_ref, a_ref] = tasks[k];
-      VectorXd drift, error, task_velocity, task_qdd0;
+      VectorXd &drift = drift_, &error = error_, &task_velocity = task_velocity_, &task_qdd0 = task_qdd0_;
       if (kind == kPosture) {  // J = U: T = U P = Φ*, J v and J q̈₀ the actuated entries
         if (target.size() != n_act_) throw std::invalid_argument("NaoCore.solve: posture target needs 25 angles");
         ts[k] = phi;
@@ -383,9 +417,9 @@ class NaoCore {
           task_velocity(i) = v_(lola_v_[i]);
           task_qdd0(i) = qdd0_(lola_v_[i]);
         }
-        drift = VectorXd::Zero(n_act_);
+        drift.setZero(n_act_);
       } else {
-        MatrixXd jac;
+        MatrixXd& jac = jac_;
         task_terms(kind, frame, rows, target, rotation, jac, drift, error);
         ts[k].noalias() = jac * p_;
         task_velocity.noalias() = jac * v_;
@@ -399,8 +433,10 @@ class NaoCore {
     VectorXd torque = prioritize(ts, residuals, w, VectorXd::Zero(n_act_), nullptr);
 
     // F_s = F₀ − G Γ; the single support sole's CoP kept in cop_box (wbosc._cop_rows)
-    const MatrixXd g = lam_s_ * ajt_act.transpose();
-    const VectorXd force0 = lam_s_ * bias;
+    MatrixXd& g = g_;
+    g.noalias() = lam_s_ * ajt_act.transpose();
+    VectorXd& force0 = force0_;
+    force0.noalias() = lam_s_ * bias;
     if (cop_box.size() == 4 && contacts.size() == 1) {
       const double yaw = yaw_of(data_.oMf[contacts[0]].rotation());
       const Vec3 ex(std::cos(yaw), std::sin(yaw), 0.0), ey(-std::sin(yaw), std::cos(yaw), 0.0), ez(0.0, 0.0, 1.0);
@@ -469,11 +505,12 @@ class NaoCore {
   // them (nullptr: I, its products skipped, they are exact copies); the sum, task_torques_ each task's
   VectorXd prioritize(const std::vector<MatrixXd>& ts, const std::vector<VectorXd>& residuals, const Metric& w,
                       VectorXd torque, const MatrixXd* start) {
-    MatrixXd projector = start ? *start : MatrixXd::Identity(n_act_, n_act_);
+    MatrixXd &projector = projector_, &t_tilde = t_tilde_, &b = b_, &inertia = inertia_, &gain = gain_;
+    if (start) projector = *start;
+    else projector.setIdentity(n_act_, n_act_);
     bool projected = start != nullptr;
-    task_torques_.clear();
-    MatrixXd t_tilde, b, inertia;
-    VectorXd residual, gamma;
+    task_torques_.resize(ts.size());
+    VectorXd &residual = residual_, &gamma = gamma_;
     for (size_t k = 0; k < ts.size(); ++k) {
       const MatrixXd& t = ts[k];
       const Eigen::Index dim = t.rows();
@@ -481,27 +518,29 @@ class NaoCore {
       residual.noalias() -= t * torque;
       if (projected) t_tilde.noalias() = t * projector;
       else t_tilde = t;
-      b = w.half(t_tilde);
-      inertia = w.inner(b);
+      w.half(t_tilde, b);
+      w.inner(b, inertia);
       if (k + 1 == ts.size()) {  // typically the posture: rank-deficient once projected
-        gamma = w.lift(b * psd_lstsq(inertia, residual));
-        if (projected) gamma = projector * gamma;
+        bu_.noalias() = b * psd_lstsq(inertia, residual);
+        w.lift(bu_, gain);
+        if (projected) gamma.noalias() = projector * gain.col(0);
+        else gamma = gain.col(0);
       } else {
-        const MatrixXd lam =
-            spd_inverse(inertia + (kRegularization * inertia.trace() / dim + 1e-14) * MatrixXd::Identity(dim, dim));
-        const MatrixXd gain = w.lift(b * lam);
-        gamma.noalias() = gain * residual;
+        inertia.diagonal().array() += kRegularization * inertia.trace() / dim + 1e-14;
+        bu_.noalias() = b * spd_inverse(inertia);
+        w.lift(bu_, gain);
         if (projected) {
-          gamma = projector * gamma;
-          const MatrixXd projected_gain = projector * gain;
-          projector.noalias() -= projected_gain * t_tilde;
+          gamma.noalias() = projector * (gain * residual);
+          projected_gain_.noalias() = projector * gain;
+          projector.noalias() -= projected_gain_ * t_tilde;
         } else {
+          gamma.noalias() = gain * residual;
           projector.noalias() -= gain * t_tilde;
           projected = true;
         }
       }
       torque += gamma;
-      task_torques_.push_back(gamma);
+      task_torques_[k] = gamma;
     }
     return torque;
   }
@@ -537,7 +576,9 @@ class NaoCore {
         Eigen::Matrix<double, 6, 1> e;
         e.head<3>() = target.size() == 3 ? Vec3(target - current.translation()) : Vec3::Zero();
         e.tail<3>() = pin::log3(Mat3(rotation * current.rotation().transpose()));
-        jac = frame_jacobian(frame)(rows, Eigen::all);
+        frame_j_task_.resize(6, nv_);
+        frame_jacobian_into(frame, frame_j_task_);
+        jac = frame_j_task_(rows, Eigen::all);
         drift = frame_drift(frame)(rows);
         error = e(rows);
         break;
@@ -570,7 +611,14 @@ class NaoCore {
   VectorXd q_, v_, nle_, hg_, hg_drift_, qdd_, qdd0_, contact_force_;
   Vec3 com_, com_velocity_;
   MatrixXd minv_, jcom_, ag_, p_, lam_s_;
-  Eigen::Matrix<double, 6, Eigen::Dynamic> frame_j_;
+  // the solve's work (members so that their storage lasts from one cycle to the next: solve and prioritize)
+  MatrixXd js_, ajt_, support_inertia_, abar_, ajt_act_, phi_, metric_input_, g_, jac_;
+  MatrixXd projector_, t_tilde_, b_, inertia_, gain_, projected_gain_, bu_;
+  VectorXd js_drift_, bias_, force0_, drift_, error_, task_velocity_, task_qdd0_, residual_, gamma_;
+  std::vector<MatrixXd> ts_;
+  std::vector<VectorXd> residuals_;
+  Metric metric_;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> frame_j_, frame_j_task_;
   std::vector<VectorXd> task_torques_;
   // estimator state
   VectorXd est_q_, est_v_, last_encoders_;
