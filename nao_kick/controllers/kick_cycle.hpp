@@ -420,7 +420,9 @@ class KickCycle {
       Eigen::Matrix<double, 6, 1> error;
       error.head<3>() = ground.translation - now.translation();
       error.tail<3>() = pin::log3(Mat3(ground.rotation * now.rotation().transpose()));
-      contact_acc.segment<6>(6 * k) = c_.contact_kp * error - c_.contact_kd * (core_.frame_jacobian(contacts[k]) * v);
+      contact_j_.resize(6, v.size());
+      core_.frame_jacobian_into(contacts[k], contact_j_);
+      contact_acc.segment<6>(6 * k) = c_.contact_kp * error - c_.contact_kd * (contact_j_ * v);
     }
     std::vector<TaskSpec> upper;
     if (c_.balance_enabled) upper.push_back(balance_task(r.com_xy, com_height, polygon, r.swinging));
@@ -544,6 +546,7 @@ class KickCycle {
   std::vector<int> last_contacts_;
   std::vector<TaskSpec> last_tasks_;
   VectorXd last_contact_acc_, last_cop_box_;
+  MatrixXd contact_j_;  // a support sole's Jacobian (its storage reused from one cycle to the next)
   int failures_ = 0;
   double delay_ = 0.0;  // [s] the plan's clock behind the episode's (plan_time)
   std::optional<double> waiting_since_;

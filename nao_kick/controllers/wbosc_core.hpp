@@ -85,7 +85,7 @@ class Metric {
   Metric() = default;
   explicit Metric(const MatrixXd& m) { compute(m); }
 
-  // W = m⁻¹ from now on (the factorizations' storage kept from one cycle to the next)
+  // W = m⁻¹ from now on (the Cholesky factor's and H's storage reused from one cycle to the next)
   void compute(const MatrixXd& m) {
     sign_.resize(0);
     definite_ = true;
@@ -228,6 +228,7 @@ class NaoCore {
     feet_.assign(2, pin::SE3::Identity());
     minv_.resize(nv_, nv_);
     frame_j_.resize(6, nv_);
+    frame_j_task_.resize(6, nv_);
   }
 
   // ------------------------------------------------------------------ estimator (estimation.StateEstimator)
@@ -353,7 +354,8 @@ class NaoCore {
     const int n_rows = 6 * static_cast<int>(contacts.size()) + static_cast<int>(coupled_.size());
     if (cop_box.size() != 0 && cop_box.size() != 4)
       throw std::invalid_argument("NaoCore.solve: cop_box needs lo_x, lo_y, hi_x, hi_y");
-    // the cycle's matrices are members: sized once, their storage kept from one cycle to the next
+    // the solve's matrices are members: their storage is reused from one cycle to the next (reallocated only where
+    // a size differs from the last use's, as between tasks of different dimension)
     MatrixXd& js = js_;
     VectorXd& js_drift = js_drift_;
     js.setZero(n_rows, nv_);
@@ -576,7 +578,6 @@ class NaoCore {
         Eigen::Matrix<double, 6, 1> e;
         e.head<3>() = target.size() == 3 ? Vec3(target - current.translation()) : Vec3::Zero();
         e.tail<3>() = pin::log3(Mat3(rotation * current.rotation().transpose()));
-        frame_j_task_.resize(6, nv_);
         frame_jacobian_into(frame, frame_j_task_);
         jac = frame_j_task_(rows, Eigen::all);
         drift = frame_drift(frame)(rows);
@@ -611,7 +612,7 @@ class NaoCore {
   VectorXd q_, v_, nle_, hg_, hg_drift_, qdd_, qdd0_, contact_force_;
   Vec3 com_, com_velocity_;
   MatrixXd minv_, jcom_, ag_, p_, lam_s_;
-  // the solve's work (members so that their storage lasts from one cycle to the next: solve and prioritize)
+  // the solve's work (members so that their storage is reused from one cycle to the next: solve and prioritize)
   MatrixXd js_, ajt_, support_inertia_, abar_, ajt_act_, phi_, metric_input_, g_, jac_;
   MatrixXd projector_, t_tilde_, b_, inertia_, gain_, projected_gain_, bu_;
   VectorXd js_drift_, bias_, force0_, drift_, error_, task_velocity_, task_qdd0_, residual_, gamma_;
