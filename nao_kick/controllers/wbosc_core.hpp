@@ -330,12 +330,12 @@ class NaoCore {
   Pose frame_pose(int frame) const { return {data_.oMf.at(frame).rotation(), data_.oMf.at(frame).translation()}; }
 
   MatrixXd frame_jacobian(int frame) {
-    MatrixXd j = MatrixXd::Zero(6, nv_);
-    pin::getFrameJacobian(model_, data_, frame, kWorld, j);
+    MatrixXd j(6, nv_);
+    frame_jacobian_into(frame, j);
     return j;
   }
 
-  // the same into six zeroed rows of the caller's (no allocation)
+  // the same into six rows of the caller's, zeroed first (no allocation)
   template <typename Rows>
   void frame_jacobian_into(int frame, Rows&& j) {
     j.setZero();
