@@ -1,7 +1,7 @@
 """``nao-kick``: one command line for the project's jobs.
 
     nao-kick eval --controller stand --episodes 10 --json out.json
-    nao-kick report out/figures/*.json        # a Markdown table of evaluation records
+    nao-kick report out/figures/*.json        # a Markdown table of evaluation records [--by angle|distance]
     nao-kick leaderboard --protocol standard --workers 2 --out out/leaderboard/standard
     nao-kick bench env --json bench.json
     nao-kick bench timestep
@@ -212,7 +212,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
     missing = [str(p) for p in args.records if not p.exists()]
     if missing:
         raise ValueError(f"no evaluation record at {', '.join(missing)}")
-    print(markdown(args.records))
+    print(markdown(args.records, by=args.by))
     return 0
 
 
@@ -515,6 +515,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("report", help="a Markdown table of evaluation records (nao-kick eval --json)")
     rep.add_argument("records", type=Path, nargs="+", help="evaluation JSON files")
+    rep.add_argument("--by", choices=("angle", "distance"),
+                     help="one table per record, its episodes binned by the target's angle (10° bins, + outwards of "
+                          "the ball's foot) or distance (1 m bins): rates, clauses missed, direction offset, travel")
     rep.set_defaults(func=_cmd_report)
 
     be = sub.add_parser("bench", help="run a benchmark (prints figures, optional JSON)")

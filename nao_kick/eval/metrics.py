@@ -27,7 +27,7 @@ def wilson_interval(successes: int, n: int, z: float = WILSON_Z) -> tuple[float,
     return low, 1.0 if successes == n else min(1.0, centre + half)
 
 
-def _quantile(values: Sequence[float], q: float) -> float:
+def quantile(values: Sequence[float], q: float) -> float:
     """The q-quantile (linear interpolation) of the finite values; NaN when there are none."""
     finite = sorted(v for v in values if v is not None and math.isfinite(v))
     if not finite:
@@ -70,13 +70,13 @@ def aggregate(rows: Sequence[dict]) -> dict[str, float | int | list[float]]:
         "success_rate_ci95": list(wilson_interval(successes, n)),
         "fall_rate": falls / n,
         "fall_rate_ci95": list(wilson_interval(falls, n)),
-        "direction_error_deg_median": _quantile([r["direction_error_deg"] for r in moved], 0.5),
-        "direction_error_deg_p90": _quantile([r["direction_error_deg"] for r in moved], 0.9),
-        "rest_distance_to_target_m_median": _quantile([r["rest_distance_to_target_m"] for r in moved], 0.5),
-        "ball_speed_mps_median": _quantile([r["ball_speed_mps"] for r in touched], 0.5),
-        "time_to_contact_s_median": _quantile([r["time_to_contact_s"] for r in touched], 0.5),
-        "peak_tilt_deg_median": _quantile([r["peak_tilt_deg"] for r in rows], 0.5),
-        "final_tilt_deg_median": _quantile([r["final_tilt_deg"] for r in rows], 0.5),
+        "direction_error_deg_median": quantile([r["direction_error_deg"] for r in moved], 0.5),
+        "direction_error_deg_p90": quantile([r["direction_error_deg"] for r in moved], 0.9),
+        "rest_distance_to_target_m_median": quantile([r["rest_distance_to_target_m"] for r in moved], 0.5),
+        "ball_speed_mps_median": quantile([r["ball_speed_mps"] for r in touched], 0.5),
+        "time_to_contact_s_median": quantile([r["time_to_contact_s"] for r in touched], 0.5),
+        "peak_tilt_deg_median": quantile([r["peak_tilt_deg"] for r in rows], 0.5),
+        "final_tilt_deg_median": quantile([r["final_tilt_deg"] for r in rows], 0.5),
         "physics_error_rate": sum(bool(r.get("physics_error")) for r in rows) / n,
         **{f"missed_{clause}_rate": sum(clause in missed for missed in misses) / n for clause in SUCCESS_CLAUSES},
     }
