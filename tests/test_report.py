@@ -52,16 +52,19 @@ def test_episodes_fall_into_half_open_bins_in_order():
 def test_a_bins_row_gives_its_rates_misses_offset_and_travel():
     rows = [episode("left", 15.0, 2.0, -12.0, 2.0),  # direction missed (12° short of the outward target)
             episode("right", -18.0, 2.0, 6.0, 1.0),  # outwards for the right foot: −6° outwards; distance missed
-            episode("left", 12.0, 2.0, -2.0, 2.1),  # a success
+            episode("left", 12.0, 2.0, -2.0, 1.3),  # distance missed too
+            episode("left", 11.0, 2.0, 1.0, 2.1),  # a success
             episode("left", 5.0, 2.0, 0.0, 2.0, fell=True)]  # another bin
     table = breakdown_markdown(record(rows), "angle")
     lines = table.splitlines()
     assert lines[0].startswith("**wbosc-cmm**, none noise, oracle, nominal robot, v5: `nao-kick eval")
     row_10 = next(line for line in lines if line.startswith("| [10, 20) |")).split(" | ")
-    third = format_rate(1 / 3, list(wilson_interval(1, 3)))
-    assert row_10[1:6] == ["3", third, format_rate(0.0, list(wilson_interval(0, 3))), third, third]
-    assert row_10[6] == "-6.0 °"  # the median of −12, −6 (the right foot's +6 turned outwards-positive), −2
-    assert row_10[7].rstrip(" |") == "1.00 ×"  # travel / target: 1.0, 0.5, 1.05
+    def rate(k: int) -> str:
+        return format_rate(k / 4, list(wilson_interval(k, 4)))
+
+    assert row_10[1:6] == ["4", rate(1), rate(0), rate(1), rate(2)]  # success, falls, direction, distance missed
+    assert row_10[6] == "-4.0 °"  # the median of −12, −6 (the right foot's +6 turned outwards-positive), −2, +1
+    assert row_10[7].rstrip(" |") == "0.82 ×"  # travel / target: 1.0, 0.5, 0.65, 1.05
     row_0 = next(line for line in lines if line.startswith("| [0, 10) |")).split(" | ")
     assert row_0[1] == "1" and row_0[2].startswith("0 %") and row_0[3].startswith("100 %")
 
@@ -77,5 +80,9 @@ def test_cli_report_by_angle_and_its_errors(tmp_path, capsys):
     other.write_text(json.dumps({"benchmark": "env"}))
     assert main(["report", "--by", "angle", str(other)]) == 2
     assert "not an evaluation record" in capsys.readouterr().err
-    with pytest.raises(SystemExit):  # argparse: not a breakdown
+    broken = tmp_path / "broken.json"
+    broken.write_text("{")
+    assert main(["report", str(broken)]) == 2 and "broken.json is not JSON" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:  # argparse: not a breakdown
         main(["report", "--by", "foot", str(path)])
+    assert exit_info.value.code == 2

@@ -27,7 +27,7 @@ def wilson_interval(successes: int, n: int, z: float = WILSON_Z) -> tuple[float,
     return low, 1.0 if successes == n else min(1.0, centre + half)
 
 
-def quantile(values: Sequence[float], q: float) -> float:
+def quantile(values: Sequence[float | None], q: float) -> float:
     """The q-quantile (linear interpolation) of the finite values; NaN when there are none."""
     finite = sorted(v for v in values if v is not None and math.isfinite(v))
     if not finite:

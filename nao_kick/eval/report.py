@@ -34,11 +34,16 @@ def command(config: dict) -> str:
             f"--timing {config['timing']} {'--randomize' if config['randomize'] else '--no-randomize'}")
 
 
+def conditions(config: dict) -> str:
+    """``nominal noise, vision, randomized robot, v5``: a record's conditions in words."""
+    return (f"{config['noise']} noise, {config['ball_obs']}, {'randomized' if config['randomize'] else 'nominal'}"
+            f" robot, {config['timing']}")
+
+
 def row(record: dict) -> list[str]:
+    """A record's row of the table (``COLUMNS``)."""
     config, agg = record["config"], record["aggregate"]
-    conditions = (f"{config['noise']} noise, {config['ball_obs']}, {'randomized' if config['randomize'] else 'nominal'}"
-                  f" robot, {config['timing']}")
-    return [config["controller"], conditions, str(agg["episodes"]),
+    return [config["controller"], conditions(config), str(agg["episodes"]),
             format_rate(agg["success_rate"], agg["success_rate_ci95"]),
             format_rate(agg["fall_rate"], agg["fall_rate_ci95"]),
             format_number(agg["direction_error_deg_median"], "°"),
@@ -48,7 +53,10 @@ def row(record: dict) -> list[str]:
 
 def load_record(path: Path) -> dict:
     """An evaluation record (``nao-kick eval --json``); ValueError for any other JSON."""
-    record = json.loads(Path(path).read_text())
+    try:
+        record = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{path} is not JSON ({error})") from None
     if not isinstance(record, dict) or not {"config", "aggregate", "episodes"} <= set(record):
         raise ValueError(f"{path} is not an evaluation record (nao-kick eval --json writes those)")
     return record
@@ -111,21 +119,21 @@ def breakdown(record: dict, by: str) -> list[tuple[float, float, list[dict]]]:
 def breakdown_markdown(record: dict, by: str) -> str:
     """A record's heading (controller, conditions, command) and its table binned by ``by``: per bin the rates
     (Wilson 95 %) of success, falls and the direction and distance clauses missed, the median signed direction
-    offset (+ outwards, as the angle) and the median ball travel over the target distance (balls that moved)."""
+    offset (+ outwards, as the angle) and the median ball travel over the target distance (balls that moved). An
+    episode whose physics failed counts in its bin's size and misses no clause (it has no metrics)."""
     bins = breakdown(record, by)
-    lines = []
+    lines: list[list[str]] = []
     for low, high, rows in bins:
         n = len(rows)
         missed = [missed_clauses(r) for r in rows if not r.get("physics_error")]
         moved = [r for r in rows if r.get("ball_moved")]
-        offsets = [outward_sign(r) * r["direction_offset_deg"] for r in moved
-                   if r["direction_offset_deg"] is not None]  # records write NaN as null
-        travel = [r["ball_travel_m"] / r["target_distance_m"] for r in moved if r["ball_travel_m"] is not None]
+        offsets = [outward_sign(r) * r["direction_offset_deg"] for r in moved]  # a moved ball has both
+        travel = [r["ball_travel_m"] / r["target_distance_m"] for r in moved]
         counts = (sum(bool(r["is_success"]) for r in rows), sum(bool(r["fell"]) for r in rows),
                   sum("direction" in m for m in missed), sum("distance" in m for m in missed))
         rates = [format_rate(k / n, list(wilson_interval(k, n))) for k in counts]
         lines.append([f"[{low:g}, {high:g})", str(n), *rates, format_number(quantile(offsets, 0.5), "°"),
                       format_number(quantile(travel, 0.5), "×", 2)])
     config = record["config"]
-    head = f"**{config['controller']}**, {row(record)[1]}: `{command(config)}`"
+    head = f"**{config['controller']}**, {conditions(config)}: `{command(config)}`"
     return "\n".join([head, "", *_table((BREAKDOWNS[by].label, *BREAKDOWN_COLUMNS), lines)])
