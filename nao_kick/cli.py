@@ -515,6 +515,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("report", help="a Markdown table of evaluation records (nao-kick eval --json)")
     rep.add_argument("records", type=Path, nargs="+", help="evaluation JSON files")
+    # report.BREAKDOWNS' keys, spelled out: importing it here would load the env package for every command
     rep.add_argument("--by", choices=("angle", "distance"),
                      help="one table per record, its episodes binned by the target's angle (10° bins, + outwards of "
                           "the ball's foot) or distance (1 m bins): rates, clauses missed, direction offset, travel")
